@@ -1,0 +1,30 @@
+"""(S) Terminal 0-step capturability: ``c'_n + c''_n / w = 0`` on each axis.
+
+The capture point ``xi = c + c'/w`` moves at ``xi' = c' + c''/w = w (xi - p)``; stopping it
+at the end of the plan, with the CoP in the last support (constraint (5)), leaves the robot in
+a state from which it stays balanced forever without another step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from planner.constraints.base import Context, Equality
+from planner.gait import Schedule
+from planner.layout import Layout
+
+
+class TerminalCapture(Equality):
+    name = "capture"
+
+    def __init__(self, omega: float) -> None:
+        self.omega = omega
+
+    def matrix(self, layout: Layout, schedule: Schedule) -> np.ndarray:
+        p = layout.prediction
+        row = p.vel_u[-1] + p.acc_u[-1] / self.omega
+        return layout.per_axis(row[None, :])
+
+    def rhs(self, layout: Layout, ctx: Context) -> np.ndarray:
+        p = layout.prediction
+        return -ctx.x0 @ (p.vel_x0[-1] + p.acc_x0[-1] / self.omega)

@@ -1,0 +1,27 @@
+"""(5) The CoP stays in the support rectangle: ``|p_i - s_i| <= half_i`` per axis, i = 1..n.
+
+``p_i = p_0 + T sum_{j<i} u_j`` and ``s_i = offset_i + S_i F``. Since the CoP moves linearly
+within a sample, holding at both ends of a sample keeps it in the convex hull of the two
+supports in between (the double-support transfer).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from planner.constraints.base import Constraint, Context
+from planner.gait import Schedule
+from planner.layout import Layout
+
+
+class CopInSupport(Constraint):
+    name = "cop"
+
+    def matrix(self, layout: Layout, schedule: Schedule) -> np.ndarray:
+        return layout.per_axis(layout.prediction.cop_u, -layout.selection)
+
+    def bounds(self, layout: Layout, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
+        s = ctx.schedule
+        centre = (s.offset_m - ctx.cop0).T.ravel()  # axis-major, (2 n,)
+        half = s.half_m.T.ravel()
+        return centre - half, centre + half

@@ -1,0 +1,249 @@
+"""The walking cycle: which support region holds the CoP at each sample of a horizon.
+
+Time is cut into *blocks*, one per support. A walking block lasts one step cycle
+(``step_samples = 8``): its first sample is the double support, during which the CoP travels
+(linearly, since its velocity is constant over a sample) from the previous foot to this one,
+then 7 samples of single support on it while the other foot swings. The CoP at the *end* of
+every sample of a block lies in that block's rectangle, so no separate double-support polygon
+is needed (PROTOCOL section 3). Two blocks use the rectangle that spans both feet side by
+side: the initial double support before the first step and the final one after a stop.
+
+A horizon of ``n`` samples is the current block's remainder followed by as many blocks as fit;
+each walking block that starts inside the horizon brings one *decision footstep* (its centre is
+part of the QP's unknowns). Re-planning at any phase of the step is the same computation with a
+different ``samples_left``.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from planner.params import MpcSettings, RobotProfile
+
+LEFT, RIGHT, BOTH = 0, 1, 2
+
+
+def other_side(side: int) -> int:
+    return RIGHT if side == LEFT else LEFT
+
+
+def lateral_sign(side: int) -> float:
+    """+1 for a foot that must land left of the reference foot, -1 for right."""
+    return 1.0 if side == LEFT else -1.0
+
+
+class Kind(enum.Enum):
+    KNOWN = "known"  # a support region already on the ground
+    STEP = "step"  # a footstep the QP places
+    STAND = "stand"  # final double support beside the last footstep, lasting indefinitely
+
+
+@dataclass(frozen=True)
+class GaitState:
+    """Where the robot is in its walking cycle at a re-planning instant.
+
+    ``support_*`` is the current (known) support region; ``samples_left`` the samples of its
+    block still to run, the current one included; ``foot_m``/``foot_side`` the foot that the
+    next footstep is measured from (constraint (7)); ``next_known`` says that the next block is
+    that foot, already on the ground (during the initial double support); ``steps_to_stop`` is
+    ``None`` while walking on, or the number of footsteps left before the final stand.
+    """
+
+    support_centre_m: tuple[float, float]
+    support_half_m: tuple[float, float]
+    support_side: int
+    samples_left: int
+    foot_m: tuple[float, float]
+    foot_side: int
+    next_known: bool = False
+    standing: bool = False
+    steps_to_stop: int | None = None
+
+    @staticmethod
+    def initial(profile: RobotProfile, settings: MpcSettings,
+                origin_m: tuple[float, float] = (0.0, 0.0)) -> GaitState:
+        """At rest, feet side by side around ``origin_m``; the right foot will be the stance."""
+        half_w = profile.stance_width_m / 2
+        hx, hy = profile.foot_half_m
+        return GaitState(
+            support_centre_m=origin_m,
+            support_half_m=(hx, hy + half_w),
+            support_side=BOTH,
+            samples_left=settings.initial_double_support_samples,
+            foot_m=(origin_m[0], origin_m[1] - half_w),
+            foot_side=RIGHT,
+            next_known=True,
+        )
+
+    def stopping(self) -> GaitState:
+        """The same state, asked to stop after at most one more footstep."""
+        if self.standing or self.steps_to_stop is not None:
+            return self
+        if self.next_known:  # still in the initial double support: just stay there
+            return replace(self, standing=True, next_known=False, steps_to_stop=0)
+        return replace(self, steps_to_stop=1)
+
+
+@dataclass(frozen=True)
+class Block:
+    """One support of a horizon: samples ``start .. start + samples - 1`` (clipped to it).
+
+    ``length`` is the block's whole duration in samples (``None`` for the final stand).
+    A KNOWN block has its centre in ``centre_m``; a STEP block is decision footstep
+    ``footstep``; a STAND block is centred at ``centre_m`` plus decision footstep ``footstep``
+    (or ``centre_m`` alone when ``footstep`` is -1).
+    """
+
+    start: int
+    samples: int
+    length: int | None
+    kind: Kind
+    side: int
+    footstep: int
+    centre_m: tuple[float, float]
+    half_m: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class Footstep:
+    """A decision footstep: its side and what its step region is measured from."""
+
+    side: int
+    block: int
+    previous: int  # index of the previous decision footstep, or -1 for ``previous_m``
+    previous_m: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """Support regions over a horizon of ``n`` samples, as arrays the QP consumes.
+
+    The centre of the support of sample ``i`` (the region that holds the CoP at the *end* of
+    sample i) is ``offset_m[i] + F[selector[i]]``, with ``F (m, 2)`` the decision footsteps and
+    ``selector[i] = -1`` for a known centre.
+    """
+
+    state: GaitState
+    n: int
+    blocks: tuple[Block, ...]
+    footsteps: tuple[Footstep, ...]
+    selector: np.ndarray  # (n,) int
+    offset_m: np.ndarray  # (n, 2)
+    half_m: np.ndarray  # (n, 2)
+    side: np.ndarray  # (n,) int
+
+    @property
+    def m(self) -> int:
+        return len(self.footsteps)
+
+    @property
+    def key(self) -> tuple:
+        """What the QP's fixed matrices depend on (cache key)."""
+        return (self.n, tuple(self.selector.tolist()),
+                tuple(f.previous for f in self.footsteps))
+
+    def selection(self) -> np.ndarray:
+        """``S (n, m)``: ``S[i, k] = 1`` when sample ``i`` is supported by footstep ``k``."""
+        s = np.zeros((self.n, self.m))
+        rows = np.flatnonzero(self.selector >= 0)
+        s[rows, self.selector[rows]] = 1.0
+        return s
+
+    def centres(self, footsteps_m: np.ndarray) -> np.ndarray:
+        """Support centres ``(n, 2)`` once the footsteps ``(m, 2)`` are known."""
+        out = self.offset_m.copy()
+        rows = np.flatnonzero(self.selector >= 0)
+        out[rows] += footsteps_m[self.selector[rows]]
+        return out
+
+    def state_at(self, e: int, footsteps_m: np.ndarray, settings: MpcSettings) -> GaitState:
+        """The gait state after executing ``e`` samples of a plan of this schedule.
+
+        At ``e >= n`` the plan is over and the robot is captured on its last support: a later
+        plan starts a full single support on that foot before the next touch-down.
+        """
+        if e < self.n:
+            block = next(b for b in reversed(self.blocks) if b.start <= e)
+            samples_left = None if block.length is None else block.start + block.length - e
+        else:
+            block = self.blocks[-1]
+            samples_left = settings.step_samples - 1  # a full single support
+        centre = self._block_centre(block, footsteps_m)
+        steps_to_stop = self.state.steps_to_stop
+        if steps_to_stop is not None:
+            steps_to_stop -= sum(1 for b in self.blocks if b.kind is Kind.STEP and b.start <= e)
+        if block.kind is Kind.STAND or (block.start == 0 and self.state.standing):
+            return replace(self.state, support_centre_m=centre, support_half_m=block.half_m,
+                           support_side=BOTH, standing=True, next_known=False,
+                           steps_to_stop=0, samples_left=1)
+        if block.start == 0:  # still in the block the plan started in
+            if e >= self.n and self.state.next_known:
+                samples_left = self.state.samples_left
+            return replace(self.state, samples_left=samples_left)
+        # A footstep of this plan, or the known stance foot after the initial double support.
+        return GaitState(centre, block.half_m, block.side, samples_left, centre, block.side,
+                         steps_to_stop=steps_to_stop)
+
+    @staticmethod
+    def _block_centre(block: Block, footsteps_m: np.ndarray) -> tuple[float, float]:
+        c = np.asarray(block.centre_m, dtype=float)
+        if block.footstep >= 0:
+            c = c + footsteps_m[block.footstep]
+        return (float(c[0]), float(c[1]))
+
+
+def build_schedule(state: GaitState, n: int, profile: RobotProfile,
+                   settings: MpcSettings) -> Schedule:
+    """Blocks and per-sample supports over ``n`` samples from ``state``."""
+    step = settings.step_samples
+    foot_half = profile.foot_half_m
+    blocks: list[Block] = []
+    footsteps: list[Footstep] = []
+
+    def add(start: int, length: int | None, kind: Kind, side: int, footstep: int,
+            centre: tuple[float, float], half: tuple[float, float]) -> None:
+        samples = n - start if length is None else min(length, n - start)
+        blocks.append(Block(start, samples, length, kind, side, footstep, centre, half))
+
+    if state.standing:
+        add(0, None, Kind.KNOWN, BOTH, -1, state.support_centre_m, state.support_half_m)
+    else:
+        add(0, state.samples_left, Kind.KNOWN, state.support_side, -1,
+            state.support_centre_m, state.support_half_m)
+        t = state.samples_left
+        side = other_side(state.foot_side)
+        if state.next_known and t < n:
+            add(t, step, Kind.KNOWN, state.foot_side, -1, state.foot_m, foot_half)
+            t += step
+        previous = -1
+        steps_to_stop = state.steps_to_stop
+        while t < n:
+            if steps_to_stop == 0:
+                half_w = profile.stance_width_m / 2
+                lateral = lateral_sign(side) * half_w
+                base = state.foot_m if previous < 0 else (0.0, 0.0)
+                add(t, None, Kind.STAND, BOTH, previous, (base[0], base[1] + lateral),
+                    (foot_half[0], foot_half[1] + half_w))
+                break
+            footsteps.append(Footstep(side, len(blocks), previous, state.foot_m))
+            previous = len(footsteps) - 1
+            add(t, step, Kind.STEP, side, previous, (0.0, 0.0), foot_half)
+            side = other_side(side)
+            t += step
+            if steps_to_stop is not None:
+                steps_to_stop -= 1
+
+    selector = np.full(n, -1, dtype=np.int64)
+    offset = np.zeros((n, 2))
+    half = np.zeros((n, 2))
+    sides = np.zeros(n, dtype=np.int64)
+    for b in blocks:
+        sl = slice(b.start, b.start + b.samples)
+        selector[sl] = b.footstep
+        offset[sl] = b.centre_m
+        half[sl] = b.half_m
+        sides[sl] = b.side
+    return Schedule(state, n, tuple(blocks), tuple(footsteps), selector, offset, half, sides)

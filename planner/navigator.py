@@ -1,0 +1,136 @@
+"""Planning period M and the passive-safety fallback (PROTOCOL section 8).
+
+At every re-planning instant (every ``M`` samples, shifted by ``phase``) the navigator tries a
+plan over the full horizon N; if that QP is infeasible, plans of N-1, ..., N-M samples, each
+with its own terminal capture constraint, and keeps the longest feasible one. If none is, it
+keeps executing the remaining samples of the last valid plan. Every valid plan ends captured,
+so the robot comes to rest before any collision it cannot avoid. After a plan's last sample
+the robot stays captured on its last support, CoP fixed (CoP velocity 0).
+
+The collision rows of a re-plan are linearised about the CoM of the previous plan shifted by
+the samples executed since, so the remainder of that plan is feasible for the N-M problem
+(recursive feasibility), as long as the predictions have not changed.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner.gait import BOTH, GaitState
+from planner.mpc import Obstacles, WalkingMpc
+from planner.plan import Plan
+
+
+@dataclass(frozen=True)
+class ReplanRecord:
+    """What one re-planning instant did."""
+
+    sample: int
+    plan_length: int  # samples of the new plan, 0 when falling back
+    infeasible: bool  # no plan length was feasible: fallback
+    qp_solves: int
+    newton_iterations: int
+    wall_s: float
+
+
+class Navigator:
+    """Executes MPC plans with planning period ``period`` (M) and phase offset ``phase``."""
+
+    def __init__(self, mpc: WalkingMpc, period: int, phase: int = 0,
+                 origin_m: tuple[float, float] = (0.0, 0.0)) -> None:
+        n = mpc.settings.horizon
+        if not 1 <= period <= n:
+            raise ValueError(f"M: expected an integer in [1, {n}], received {period!r}")
+        if not 0 <= phase < mpc.settings.step_samples:
+            raise ValueError(
+                f"phase: expected an integer in [0, {mpc.settings.step_samples - 1}], "
+                f"received {phase!r}"
+            )
+        self.mpc = mpc
+        self.period = period
+        self.phase = phase
+        self.plan: Plan | None = None
+        self.executed = 0  # samples of self.plan executed so far
+        self.stop_requested = False
+        self._initial = GaitState.initial(mpc.profile, mpc.settings, origin_m)
+
+    def is_replan_sample(self, k: int) -> bool:
+        return k == 0 or (k >= self.phase and (k - self.phase) % self.period == 0)
+
+    def gait(self) -> GaitState:
+        """Gait state now."""
+        if self.plan is None:
+            gait = self._initial
+        else:
+            gait = self.plan.gait_at(self.executed, self.mpc.settings)
+        if self.stop_requested:
+            return gait.stopping()
+        if gait.standing:  # walk again from standing: like the initial double support
+            hx, hy = self.mpc.profile.foot_half_m
+            half_w = self.mpc.profile.stance_width_m / 2
+            cx, cy = gait.support_centre_m
+            return GaitState(gait.support_centre_m, (hx, hy + half_w), BOTH,
+                             self.mpc.settings.initial_double_support_samples,
+                             (cx, cy - half_w), 1, next_known=True)
+        return gait
+
+    def linearisation(self, x0: np.ndarray, n: int) -> np.ndarray:
+        """CoM ``(n, 2)`` of the previous plan at the next n samples (padded with its end)."""
+        if self.plan is None:
+            return np.repeat(x0[None, :, 0], n, axis=0)
+        com = self.plan.com[self.executed + 1:]
+        if len(com) >= n:
+            return com[:n]
+        tail = self.plan.com[-1] if len(com) == 0 else com[-1]
+        return np.concatenate((com, np.repeat(tail[None], n - len(com), axis=0)))
+
+    def replan(self, k: int, x0: np.ndarray, reference_mps: np.ndarray,
+               obstacles: Obstacles | None) -> ReplanRecord:
+        """Try N, N-1, ..., N-M; keep the first feasible plan, else fall back."""
+        start = time.perf_counter()
+        settings = self.mpc.settings
+        gait = self.gait()
+        n_max = settings.horizon
+        com_lin = self.linearisation(x0, n_max) if obstacles is not None else None
+        solves = 0
+        for n in range(n_max, max(n_max - self.period, 1) - 1, -1):
+            report = self.mpc.solve(x0, gait, n, reference_mps, obstacles,
+                                    None if com_lin is None else com_lin[:n], start_sample=k)
+            solves += report.qp_solves
+            if report.plan is not None:
+                self.plan = report.plan
+                self.executed = 0
+                return ReplanRecord(k, n, False, solves, report.plan.newton_iterations,
+                                    time.perf_counter() - start)
+        return ReplanRecord(k, 0, True, solves, 0, time.perf_counter() - start)
+
+    def control(self) -> tuple[float, float]:
+        """CoP velocity ``(2,)`` [m/s] for the current sample; 0 past the plan's end."""
+        if self.plan is None or self.executed >= self.plan.n:
+            return (0.0, 0.0)
+        u = self.plan.cop_rate[self.executed]
+        return (float(u[0]), float(u[1]))
+
+    @property
+    def in_fallback(self) -> bool:
+        """True past the end of the last valid plan, or executing it beyond M samples."""
+        return self.plan is not None and self.executed >= self.period
+
+    def support(self) -> tuple[np.ndarray, int]:
+        """Centre ``(2,)`` and side of the support of the current sample."""
+        if self.plan is None:
+            return np.asarray(self._initial.support_centre_m), self._initial.support_side
+        i = min(self.executed, self.plan.n - 1)
+        return self.plan.support_centre_m[i], int(self.plan.support_side[i])
+
+    def advance(self) -> None:
+        self.executed += 1
+
+    def request_stop(self) -> None:
+        self.stop_requested = True
+
+    def request_walk(self) -> None:
+        self.stop_requested = False

@@ -1,0 +1,104 @@
+"""A solved plan: what later layers (crowd episodes, whole-body control) consume."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner.gait import GaitState, Kind, Schedule
+from planner.lipm import capture_point, cop
+from planner.params import MpcSettings
+
+
+@dataclass(frozen=True)
+class FootstepTiming:
+    """A footstep of a plan. Times are absolute [s]; the swing foot lifts off at the end of
+    the previous double support and touches down when this footstep's double support starts.
+    """
+
+    position_m: tuple[float, float]
+    side: int  # 0 left, 1 right
+    liftoff_s: float
+    touchdown_s: float
+
+
+@dataclass(frozen=True)
+class Plan:
+    """The MPC's solution over ``n`` valid samples, starting at global sample ``start_sample``.
+
+    ``states (n + 1, 2, 3)`` holds ``(c, c', c'')`` per axis (x, y) at samples 0..n [m, m/s,
+    m/s^2]; ``cop_rate (n, 2)`` the CoP velocity over each sample [m/s]; ``footsteps_m (m, 2)``
+    the decision footsteps in the order of ``schedule.footsteps``.
+    """
+
+    start_sample: int
+    sample_s: float
+    omega: float
+    schedule: Schedule
+    states: np.ndarray
+    cop_rate: np.ndarray
+    footsteps_m: np.ndarray
+    objective: float
+    newton_iterations: int
+    qp_solves: int
+
+    @property
+    def n(self) -> int:
+        """Number of valid samples."""
+        return self.cop_rate.shape[0]
+
+    @property
+    def com(self) -> np.ndarray:
+        """CoM position ``(n + 1, 2)`` [m]."""
+        return self.states[:, :, 0]
+
+    @property
+    def com_vel(self) -> np.ndarray:
+        return self.states[:, :, 1]
+
+    @property
+    def com_acc(self) -> np.ndarray:
+        return self.states[:, :, 2]
+
+    @property
+    def cop(self) -> np.ndarray:
+        """CoP ``(n + 1, 2)`` [m]."""
+        return cop(self.states, self.omega)
+
+    @property
+    def capture_point(self) -> np.ndarray:
+        """Capture point ``(n + 1, 2)`` [m]."""
+        return capture_point(self.states, self.omega)
+
+    @property
+    def support_centre_m(self) -> np.ndarray:
+        """Centre ``(n, 2)`` of the support holding the CoP at the end of each sample [m]."""
+        return self.schedule.centres(self.footsteps_m)
+
+    @property
+    def support_half_m(self) -> np.ndarray:
+        return self.schedule.half_m
+
+    @property
+    def support_side(self) -> np.ndarray:
+        return self.schedule.side
+
+    def footstep_timings(self, single_support_s: float) -> list[FootstepTiming]:
+        """The plan's decision footsteps with their lift-off and touch-down times [s]."""
+        out = []
+        t0 = self.start_sample * self.sample_s
+        for k, f in enumerate(self.schedule.footsteps):
+            touchdown = t0 + self.schedule.blocks[f.block].start * self.sample_s
+            out.append(FootstepTiming(
+                (float(self.footsteps_m[k, 0]), float(self.footsteps_m[k, 1])), f.side,
+                touchdown - single_support_s, touchdown,
+            ))
+        return out
+
+    def gait_at(self, executed: int, settings: MpcSettings) -> GaitState:
+        """Gait state after ``executed`` samples of this plan."""
+        return self.schedule.state_at(executed, self.footsteps_m, settings)
+
+    def ends_standing(self) -> bool:
+        return self.schedule.blocks[-1].kind is Kind.STAND

@@ -1,0 +1,217 @@
+"""One small interface to the QP solvers: daqp (dual active set) and proxsuite (dense ProxQP).
+
+Every problem has the form::
+
+    minimise    1/2 z^T H z + g^T z
+    subject to  E z = e                 (ne equality rows)
+                lower <= C z <= upper   (nc inequality rows, -inf/+inf allowed)
+
+Both backends bound their iterations and report an infeasible problem as
+``QpStatus.INFEASIBLE`` rather than raising: the passive-safety scheme asks about infeasible
+problems routinely (PROTOCOL section 8).
+"""
+
+from __future__ import annotations
+
+import enum
+import time
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class QpProblem:
+    """The data of one QP; shapes ``H (nz, nz)``, ``g (nz,)``, ``E (ne, nz)``, ``C (nc, nz)``."""
+
+    H: np.ndarray
+    g: np.ndarray
+    E: np.ndarray
+    e: np.ndarray
+    C: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        """``(nz, ne, nc)``."""
+        return (self.H.shape[0], self.E.shape[0], self.C.shape[0])
+
+    def objective(self, z: np.ndarray) -> float:
+        return float(0.5 * z @ self.H @ z + self.g @ z)
+
+    def violation(self, z: np.ndarray) -> float:
+        """Largest constraint violation of ``z`` (0 when feasible)."""
+        cz = self.C @ z
+        worst = max(
+            float(np.max(self.lower - cz, initial=0.0)),
+            float(np.max(cz - self.upper, initial=0.0)),
+        )
+        if len(self.e):
+            worst = max(worst, float(np.max(np.abs(self.E @ z - self.e))))
+        return worst
+
+
+class QpStatus(enum.Enum):
+    SOLVED = "solved"
+    INFEASIBLE = "infeasible"
+    MAX_ITER = "max_iter"
+    FAILED = "failed"
+
+
+@dataclass(frozen=True)
+class QpResult:
+    status: QpStatus
+    z: np.ndarray | None
+    objective: float
+    iterations: int
+    solve_s: float
+
+    @property
+    def ok(self) -> bool:
+        return self.status is QpStatus.SOLVED
+
+
+class QpError(RuntimeError):
+    """A QP solve that failed in a way the caller did not expect; carries the problem."""
+
+    def __init__(self, message: str, problem: QpProblem, result: QpResult) -> None:
+        super().__init__(message)
+        self.problem = problem
+        self.result = result
+
+
+class QpBackend(ABC):
+    """A QP solver with bounded iterations."""
+
+    name: str
+
+    @abstractmethod
+    def solve(self, problem: QpProblem) -> QpResult:
+        """Solve ``problem``; never raises for an infeasible one."""
+
+
+class DaqpBackend(QpBackend):
+    """daqp's dual active-set solver; equality rows are passed as ``sense = 5`` rows."""
+
+    name = "daqp"
+    _EXIT: ClassVar[dict[int, QpStatus]] = {
+        1: QpStatus.SOLVED, 2: QpStatus.SOLVED, -1: QpStatus.INFEASIBLE, -4: QpStatus.MAX_ITER,
+    }
+
+    def __init__(self, max_iter: int = 1000, primal_tol: float = 1e-9) -> None:
+        if max_iter < 1:
+            raise ValueError(f"max_iter: expected >= 1, received {max_iter!r}")
+        import daqp
+
+        self._daqp = daqp
+        self.max_iter = max_iter
+        self.primal_tol = primal_tol
+
+    def solve(self, problem: QpProblem) -> QpResult:
+        ne = len(problem.e)
+        if ne:
+            a = np.vstack((problem.E, problem.C))
+            upper = np.concatenate((problem.e, problem.upper))
+            lower = np.concatenate((problem.e, problem.lower))
+            sense = np.zeros(len(upper), dtype=np.int32)
+            sense[:ne] = 5
+        else:
+            a, upper, lower = problem.C, problem.upper, problem.lower
+            sense = np.zeros(len(upper), dtype=np.int32)
+        start = time.perf_counter()
+        z, fval, flag, info = self._daqp.solve(
+            problem.H, problem.g, a, upper, lower, sense,
+            iter_limit=self.max_iter, primal_tol=self.primal_tol,
+        )
+        elapsed = time.perf_counter() - start
+        status = self._EXIT.get(int(flag), QpStatus.FAILED)
+        if status is not QpStatus.SOLVED:
+            return QpResult(status, None, float("nan"), int(info["iterations"]), elapsed)
+        return QpResult(status, np.asarray(z), float(fval), int(info["iterations"]), elapsed)
+
+
+class ProxsuiteBackend(QpBackend):
+    """proxsuite's dense ProxQP, warm-started from the previous solution of the same shape.
+
+    Its default iteration limits let it spend seconds on one infeasible problem (PROTOCOL
+    section 8: 16.7 s), so both the outer and the inner limits are bounded here.
+    """
+
+    name = "proxsuite"
+
+    def __init__(self, max_iter: int = 200, max_iter_in: int = 30, eps_abs: float = 1e-9,
+                 warm_start: bool = True) -> None:
+        if max_iter < 1 or max_iter_in < 1:
+            raise ValueError(
+                f"max_iter, max_iter_in: expected >= 1, received {max_iter!r}, {max_iter_in!r}"
+            )
+        import proxsuite
+
+        self._px = proxsuite.proxqp
+        self.max_iter = max_iter
+        self.max_iter_in = max_iter_in
+        self.eps_abs = eps_abs
+        self.warm_start = warm_start
+        self._solvers: dict[tuple[int, int, int], object] = {}
+        self._warm: dict[tuple[int, int, int], bool] = {}
+
+    def _solver(self, shape: tuple[int, int, int]):
+        qp = self._solvers.get(shape)
+        if qp is None:
+            qp = self._px.dense.QP(*shape)
+            qp.settings.max_iter = self.max_iter
+            qp.settings.max_iter_in = self.max_iter_in
+            qp.settings.eps_abs = self.eps_abs
+            qp.settings.eps_rel = 0.0
+            qp.settings.verbose = False
+            self._solvers[shape] = qp
+            self._warm[shape] = False
+        return qp
+
+    def solve(self, problem: QpProblem) -> QpResult:
+        shape = problem.shape
+        qp = self._solver(shape)
+        start = time.perf_counter()
+        args = (problem.H, problem.g, problem.E, problem.e, problem.C, problem.lower,
+                problem.upper)
+        if self.warm_start and self._warm[shape]:
+            qp.settings.initial_guess = self._px.WARM_START_WITH_PREVIOUS_RESULT
+            qp.update(*args)
+        else:
+            qp.settings.initial_guess = self._px.NO_INITIAL_GUESS
+            qp.init(*args)
+            self._warm[shape] = self.warm_start
+        qp.solve()
+        elapsed = time.perf_counter() - start
+        info = qp.results.info
+        px = self._px.QPSolverOutput
+        if info.status == px.PROXQP_SOLVED:
+            status = QpStatus.SOLVED
+        elif info.status in (px.PROXQP_PRIMAL_INFEASIBLE, px.PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE):
+            status = QpStatus.INFEASIBLE
+        elif info.status == px.PROXQP_MAX_ITER_REACHED:
+            status = QpStatus.MAX_ITER
+        else:
+            status = QpStatus.FAILED
+        if status is not QpStatus.SOLVED:
+            self._warm[shape] = False  # do not warm-start from a failed solve
+            return QpResult(status, None, float("nan"), int(info.iter), elapsed)
+        z = np.array(qp.results.x)
+        return QpResult(status, z, problem.objective(z), int(info.iter), elapsed)
+
+
+BACKENDS = {"daqp": DaqpBackend, "proxsuite": ProxsuiteBackend}
+
+
+def make_backend(name: str, max_iter: int | None = None) -> QpBackend:
+    """A backend by name (``daqp`` or ``proxsuite``)."""
+    try:
+        cls = BACKENDS[name]
+    except KeyError:
+        raise ValueError(
+            f"qp_backend: expected one of {sorted(BACKENDS)}, received {name!r}"
+        ) from None
+    return cls() if max_iter is None else cls(max_iter=max_iter)

@@ -1,0 +1,255 @@
+"""Reduced-model crowd episodes (PROTOCOL section 9).
+
+The robot starts at rest at the origin, feet side by side, asked to walk along +x at the
+reference velocity, through ``Z`` people that ignore it. It re-plans every ``M`` samples
+(shifted by ``phase``) with the passive-safety navigator. An episode lasts ``duration_s`` or
+until the first collision: the true CoM-to-person distance below sigma0.
+
+Collisions are checked in continuous time: within every sample the CoM is evaluated with the
+exact LIPM solution at ``SUBSTEPS = 10`` instants (every 10 ms) and people move linearly; a
+detection is refined by bisection to 0.1 ms. Between two check instants the relative motion
+(< 1.2 m/s) covers at most 12 mm, a chord that dips at most (12 mm)^2 / (8 sigma0) = 0.02 mm
+inside the circle, far below the planner's 1 cm margin.
+
+A collision is "at rest" when the robot is in the terminal captured state of PROTOCOL
+section 8: capture point on the CoP (within 1 mm) and CoP velocity zero (below 1 mm/s).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+import planner
+from planner import MpcSettings, Navigator, WalkingMpc
+from planner.lipm import transition
+from sims.crowd import Crowd, CrowdSettings, make_crowd
+from sims.perception import Perception
+
+SUBSTEPS = 10
+AT_REST_CAPTURE_M = 1e-3
+AT_REST_COP_RATE_MPS = 1e-3
+
+
+def version() -> str:
+    try:
+        from importlib.metadata import version as v
+
+        return v("crowdwalk")
+    except Exception:  # not installed: running from a checkout
+        return "0+unknown"
+
+
+@dataclass(frozen=True)
+class EpisodeConfig:
+    """One episode's scenario. Field names are those of the command line and the summary."""
+
+    M: int = 4
+    Z: int = 16
+    seed: int = 0
+    pos_unc: float = 0.0
+    vel_unc: float = 0.0
+    duration: float = 20.0
+    phase: int = 0
+    profile: str = "paper"
+    settings: MpcSettings = field(default_factory=MpcSettings)
+    crowd: CrowdSettings = field(default_factory=CrowdSettings)
+
+    def __post_init__(self) -> None:
+        n = self.settings.horizon
+        if not isinstance(self.M, int) or not 1 <= self.M <= n:
+            raise ValueError(f"M: expected an integer in [1, {n}], received {self.M!r}")
+        if not isinstance(self.Z, int) or self.Z < 0:
+            raise ValueError(f"Z: expected an integer >= 0, received {self.Z!r}")
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed: expected an integer >= 0, received {self.seed!r}")
+        if not self.pos_unc >= 0:
+            raise ValueError(f"pos-unc: expected >= 0 m, received {self.pos_unc!r}")
+        if not self.vel_unc >= 0:
+            raise ValueError(f"vel-unc: expected >= 0 m/s, received {self.vel_unc!r}")
+        if not self.duration > 0:
+            raise ValueError(f"duration: expected > 0 s, received {self.duration!r}")
+        steps = self.settings.step_samples
+        if not isinstance(self.phase, int) or not 0 <= self.phase < steps:
+            raise ValueError(
+                f"phase: expected an integer in [0, {steps - 1}], received {self.phase!r}"
+            )
+        planner.profile(self.profile)  # raises for an unknown profile
+
+    def to_json(self) -> str:
+        """Every parameter, profile values included."""
+        d = asdict(self)
+        d["robot"] = asdict(planner.profile(self.profile))
+        return json.dumps(d, sort_keys=True)
+
+
+@dataclass
+class EpisodeResult:
+    summary: dict
+    trace: dict[str, np.ndarray]
+
+
+class _Substeps:
+    """Exact LIPM transitions at the check instants inside one sample."""
+
+    def __init__(self, omega: float, sample_s: float) -> None:
+        self.tau = sample_s * np.arange(1, SUBSTEPS + 1) / SUBSTEPS
+        ab = [transition(omega, t) for t in self.tau]
+        self.a = np.stack([a for a, _ in ab])  # (S, 3, 3)
+        self.b = np.stack([b for _, b in ab])  # (S, 3)
+        self.omega = omega
+
+    def com(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """CoM ``(S, 2)`` inside the sample starting at ``x (2, 3)`` with input ``u (2,)``."""
+        return self.a[:, 0, :] @ x.T + self.b[:, 0:1] * u[None, :]
+
+
+def _crowd_rng(seed: int) -> tuple[np.random.Generator, np.random.Generator]:
+    """Independent generators for the crowd and for perception errors, from one seed."""
+    crowd_ss, perception_ss = np.random.SeedSequence(seed).spawn(2)
+    return np.random.default_rng(crowd_ss), np.random.default_rng(perception_ss)
+
+
+def scenario_crowd(config: EpisodeConfig) -> Crowd:
+    """The crowd of a scenario: the same for every M, phase and uncertainty of a seed."""
+    return make_crowd(config.Z, _crowd_rng(config.seed)[0], config.crowd)
+
+
+def run_episode(config: EpisodeConfig, crowd: Crowd | None = None) -> EpisodeResult:
+    """Simulate one reduced-model episode; ``crowd`` overrides the seeded one (tests)."""
+    wall_start = time.perf_counter()
+    settings = config.settings
+    robot = planner.profile(config.profile)
+    mpc = WalkingMpc(robot, settings)
+    nav = Navigator(mpc, config.M, config.phase)
+    crowd_rng, perception_rng = _crowd_rng(config.seed)
+    if crowd is None:
+        crowd = make_crowd(config.Z, crowd_rng, config.crowd)
+    perception = Perception(settings.perception_range_m, config.pos_unc, config.vel_unc,
+                            settings.min_distance_m, settings.continuous_margin_m,
+                            settings.sample_s, settings.horizon, perception_rng)
+    omega, dt = mpc.lipm.omega, settings.sample_s
+    a_t, b = mpc.lipm.A.T, mpc.lipm.B
+    sub = _Substeps(omega, dt)
+    reference = np.asarray(settings.reference_velocity_mps, dtype=float)
+    sigma0 = settings.min_distance_m
+    z = crowd.size
+    n_samples = int(round(config.duration / dt))
+
+    tr = {
+        "t": np.arange(n_samples) * dt,
+        "com": np.zeros((n_samples, 2)),
+        "com_vel": np.zeros((n_samples, 2)),
+        "com_acc": np.zeros((n_samples, 2)),
+        "cop": np.zeros((n_samples, 2)),
+        "support": np.zeros((n_samples, 2)),
+        "support_side": np.zeros(n_samples, dtype=np.int8),
+        "people": np.zeros((n_samples, z, 2)),
+        "people_vel": np.broadcast_to(crowd.velocities_mps, (n_samples, z, 2)).copy(),
+        "perceived": np.zeros((n_samples, z), dtype=bool),
+        "replan": np.zeros(n_samples, dtype=bool),
+        "fallback": np.zeros(n_samples, dtype=bool),
+    }
+    x = np.zeros((2, 3))
+    records = []
+    min_distance = np.inf
+    collision = None
+    fallback = False
+    rows = n_samples
+    for k in range(n_samples):
+        t = k * dt
+        people = crowd.positions_m + t * crowd.velocities_mps
+        if nav.is_replan_sample(k):
+            obstacles = None
+            if z:
+                obstacles, _ = perception.perceive(x[:, 0], people, crowd.velocities_mps)
+            rec = nav.replan(k, x, reference, obstacles)
+            records.append(rec)
+            fallback = rec.infeasible
+            tr["replan"][k] = True
+        u = np.array(nav.control())
+        centre, side = nav.support()
+        tr["com"][k], tr["com_vel"][k], tr["com_acc"][k] = x[:, 0], x[:, 1], x[:, 2]
+        tr["cop"][k] = x[:, 0] - x[:, 2] / omega**2
+        tr["support"][k], tr["support_side"][k] = centre, side
+        tr["people"][k] = people
+        tr["fallback"][k] = fallback
+        if z:
+            d0 = np.linalg.norm(people - x[:, 0], axis=1)
+            tr["perceived"][k] = d0 < settings.perception_range_m
+            # Continuous-time check over [t, t + dt].
+            com_sub = sub.com(x, u)  # (S, 2)
+            people_sub = people[None] + sub.tau[:, None, None] * crowd.velocities_mps[None]
+            d = np.linalg.norm(people_sub - com_sub[:, None, :], axis=2)  # (S, Z)
+            min_distance = min(min_distance, float(d0.min()), float(d.min()))
+            if d0.min() < sigma0 or d.min() < sigma0:
+                collision = _locate_collision(x, u, t, people, crowd.velocities_mps, sigma0,
+                                              omega, sub, d0)
+                rows = k + 1
+                break
+        x = x @ a_t + np.outer(u, b)
+        nav.advance()
+
+    trace = {key: (val[:rows] if key != "config" else val) for key, val in tr.items()}
+    trace["config"] = np.array(config.to_json())
+    replan_ms = np.array([r.wall_s for r in records]) * 1e3
+    newton = [r.newton_iterations for r in records if not r.infeasible]
+    summary = {
+        "M": config.M, "Z": config.Z, "seed": config.seed, "pos_unc": config.pos_unc,
+        "vel_unc": config.vel_unc, "phase": config.phase, "profile": config.profile,
+        "duration": config.duration,
+        "collided": collision is not None,
+        "collision_time": None if collision is None else collision["time"],
+        "at_rest_at_collision": None if collision is None else collision["at_rest"],
+        "speed_at_collision": None if collision is None else collision["speed"],
+        "min_distance": None if not np.isfinite(min_distance) else float(min_distance),
+        "distance_travelled": float(trace["com"][-1, 0] - trace["com"][0, 0]),
+        "replans": len(records),
+        "infeasible_replans": sum(r.infeasible for r in records),
+        "fallback_samples": int(trace["fallback"].sum()),
+        "qp_solves": sum(r.qp_solves for r in records),
+        "newton_iterations_mean": float(np.mean(newton)) if newton else 0.0,
+        "replan_ms_median": float(np.median(replan_ms)) if len(records) else 0.0,
+        "replan_ms_max": float(np.max(replan_ms)) if len(records) else 0.0,
+        "wall_s": time.perf_counter() - wall_start,
+        "version": version(),
+    }
+    if collision is not None:
+        summary["collision_person"] = collision["person"]
+    return EpisodeResult(summary, trace)
+
+
+def _locate_collision(x, u, t, people, velocities, sigma0, omega, sub, d0) -> dict:
+    """Time, person and robot state of the first instant the distance falls below sigma0."""
+    if d0.min() < sigma0:  # already inside at the sample itself
+        tau = 0.0
+    else:
+        lo, hi = 0.0, None
+        for s, tau_s in enumerate(sub.tau):
+            com = sub.a[s, 0] @ x.T + sub.b[s, 0] * u
+            if np.min(np.linalg.norm(people + tau_s * velocities - com, axis=1)) < sigma0:
+                hi = tau_s
+                break
+            lo = tau_s
+        for _ in range(20):  # bisection to ~0.1 us: the distance crosses sigma0 in (lo, hi]
+            mid = 0.5 * (lo + hi)
+            a, b = transition(omega, mid)
+            com = a[0] @ x.T + b[0] * u
+            if np.min(np.linalg.norm(people + mid * velocities - com, axis=1)) < sigma0:
+                hi = mid
+            else:
+                lo = mid
+        tau = hi
+    a, b = transition(omega, tau)
+    xs = x @ a.T + np.outer(u, b)
+    com = xs[:, 0]
+    dist = np.linalg.norm(people + tau * velocities - com, axis=1)
+    capture = xs[:, 0] + xs[:, 1] / omega
+    cop = xs[:, 0] - xs[:, 2] / omega**2
+    at_rest = bool(np.linalg.norm(capture - cop) <= AT_REST_CAPTURE_M
+                   and np.linalg.norm(u) <= AT_REST_COP_RATE_MPS)
+    return {"time": float(t + tau), "person": int(np.argmin(dist)), "at_rest": at_rest,
+            "speed": float(np.linalg.norm(xs[:, 1]))}

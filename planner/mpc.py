@@ -9,6 +9,7 @@ the collision rows.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,12 +48,34 @@ class Obstacles:
         return Obstacles(np.zeros((0, n, 2)), np.zeros(n))
 
 
-@dataclass(frozen=True)
 class _Cached:
-    layout: Layout
-    hessian: np.ndarray
-    c_static: np.ndarray
-    e_matrix: np.ndarray
+    """Per schedule structure: the Hessian and preallocated constraint arrays.
+
+    ``a`` holds the capture (equality) rows, the static inequality rows, then room for the
+    collision rows of up to ``capacity`` people; ``lower``/``upper`` likewise. Problems built
+    from it are views into these buffers, valid until the next build of the same structure.
+    """
+
+    def __init__(self, layout: Layout, hessian: np.ndarray, a_static: np.ndarray) -> None:
+        self.layout = layout
+        self.hessian = hessian
+        self.n_static = a_static.shape[0]
+        self._a_static = a_static
+        self._allocate(8)
+
+    def _allocate(self, capacity: int) -> None:
+        rows = self.n_static + capacity * self.layout.n
+        self.capacity = capacity
+        self.a = np.zeros((rows, self.layout.nz))
+        self.a[:self.n_static] = self._a_static
+        self.lower = np.empty(rows)
+        self.upper = np.full(rows, np.inf)
+
+    def reserve(self, people: int) -> None:
+        if people > self.capacity:
+            lower, upper = self.lower[:self.n_static].copy(), self.upper[:self.n_static].copy()
+            self._allocate(max(people, 2 * self.capacity))
+            self.lower[:self.n_static], self.upper[:self.n_static] = lower, upper
 
 
 @dataclass(frozen=True)
@@ -62,6 +85,8 @@ class SolveReport:
     plan: Plan | None
     qp_solves: int
     last_result: QpResult | None
+    build_s: float  # time spent building QPs [s]
+    solve_s: float  # time spent in the QP backend [s]
 
 
 class WalkingMpc:
@@ -89,9 +114,9 @@ class WalkingMpc:
         hit = self._cache.get(key)
         if hit is None:
             layout = make_layout(self.lipm, schedule, self._predictions)
-            c_static = np.vstack([c.matrix(layout, schedule) for c in self.inequalities])
-            hit = _Cached(layout, self.objective.hessian(layout), c_static,
-                          self.capture.matrix(layout, schedule))
+            a_static = np.vstack([self.capture.matrix(layout, schedule)]
+                                 + [c.matrix(layout, schedule) for c in self.inequalities])
+            hit = _Cached(layout, self.objective.hessian(layout), a_static)
             self._cache[key] = hit
         return hit
 
@@ -102,36 +127,54 @@ class WalkingMpc:
 
         ``com_lin_m (n, 2)`` is the CoM of the linearisation point of the collision rows.
         """
+        base, layout = self._base_problem(x0, schedule, reference_mps)
+        return self._with_collisions(base, schedule, x0, obstacles, com_lin_m), layout
+
+    def _base_problem(self, x0: np.ndarray, schedule: Schedule,
+                      reference_mps: np.ndarray) -> tuple[QpProblem, Layout]:
+        """Everything but the collision rows: the part Newton iterations share."""
         cached = self._cached(schedule)
         layout = cached.layout
         ctx = Context(x0, schedule, self.profile, self.lipm.omega)
-        bounds = [c.bounds(layout, ctx) for c in self.inequalities]
-        lower = [b[0] for b in bounds]
-        upper = [b[1] for b in bounds]
-        c_rows = [cached.c_static]
-        if obstacles is not None and obstacles.count:
-            n = schedule.n
-            c, lo, up = self.collision.rows(layout, x0, obstacles.positions_m[:, :n],
-                                            obstacles.sigma_m[:n], com_lin_m)
-            c_rows.append(c)
-            lower.append(lo)
-            upper.append(up)
-        problem = QpProblem(
-            H=cached.hessian,
-            g=self.objective.gradient(layout, ctx, reference_mps),
-            E=cached.e_matrix,
-            e=self.capture.rhs(layout, ctx),
-            C=np.vstack(c_rows) if len(c_rows) > 1 else c_rows[0],
-            lower=np.concatenate(lower),
-            upper=np.concatenate(upper),
-        )
+        e = self.capture.rhs(layout, ctx)
+        row = len(e)
+        cached.lower[:row] = e
+        cached.upper[:row] = e
+        for c in self.inequalities:
+            lo, up = c.bounds(layout, ctx)
+            cached.lower[row:row + len(lo)] = lo
+            cached.upper[row:row + len(lo)] = up
+            row += len(lo)
+        ns = cached.n_static
+        problem = QpProblem(cached.hessian, self.objective.gradient(layout, ctx, reference_mps),
+                            cached.a[:ns], cached.lower[:ns], cached.upper[:ns], n_eq=len(e))
         return problem, layout
+
+    def _with_collisions(self, base: QpProblem, schedule: Schedule, x0: np.ndarray,
+                         obstacles: Obstacles | None, com_lin_m: np.ndarray | None) -> QpProblem:
+        """``base`` plus the collision rows, written into the structure's buffers."""
+        if obstacles is None or not obstacles.count:
+            return base
+        cached = self._cache[schedule.key]
+        n, k = cached.layout.n, obstacles.count
+        cached.reserve(k)
+        ns, rows = cached.n_static, cached.n_static + k * n
+        self.collision.write(cached.layout, x0, obstacles.positions_m[:, :n],
+                             obstacles.sigma_m[:n], com_lin_m, cached.a[ns:rows],
+                             cached.lower[ns:rows])
+        return QpProblem(base.H, base.g, cached.a[:rows], cached.lower[:rows],
+                         cached.upper[:rows], base.n_eq)
 
     # -- solving ----------------------------------------------------------------------------
     def _plan(self, start_sample: int, x0: np.ndarray, schedule: Schedule, layout: Layout,
               z: np.ndarray, objective: float, iterations: int, solves: int) -> Plan:
         u, f = layout.split(z)
-        states = self.lipm.rollout(x0, u)
+        p = layout.prediction
+        states = np.empty((layout.n + 1, 2, 3))
+        states[0] = x0
+        states[1:, :, 0] = p.pos_x0 @ x0.T + p.pos_u @ u
+        states[1:, :, 1] = p.vel_x0 @ x0.T + p.vel_u @ u
+        states[1:, :, 2] = p.acc_x0 @ x0.T + p.acc_u @ u
         return Plan(start_sample, self.settings.sample_s, self.lipm.omega, schedule, states, u,
                     f, objective, iterations, solves)
 
@@ -150,22 +193,33 @@ class WalkingMpc:
         has_people = obstacles is not None and obstacles.count > 0
         if has_people and com_lin_m is None:
             com_lin_m = np.repeat(x0[None, :, 0], n, axis=0)
-        plan = None
+        best = None  # (z, objective, iteration) of the last solved QP
         result = None
         solves = 0
+        solve_s = 0.0
+        t0 = time.perf_counter()
+        base, layout = self._base_problem(x0, schedule, reference_mps)
+        build_s = time.perf_counter() - t0
         for iteration in range(1, self.settings.newton_max_qps + 1):
-            problem, layout = self.problem(x0, schedule, reference_mps, obstacles, com_lin_m)
+            t0 = time.perf_counter()
+            problem = self._with_collisions(base, schedule, x0, obstacles, com_lin_m)
+            t1 = time.perf_counter()
             result = self.backend.solve(problem)
+            solve_s += time.perf_counter() - t1
+            build_s += t1 - t0
             solves += 1
             if not result.ok:
                 break
-            previous = plan
-            plan = self._plan(start_sample, x0, schedule, layout, result.z, result.objective,
-                              iteration, solves)
-            if not has_people:
+            previous = best
+            best = (result.z, result.objective, iteration)
+            if not has_people or (previous is not None and abs(
+                    previous[1] - result.objective) <= self.settings.newton_tolerance):
                 break
-            if previous is not None and (
-                    abs(previous.objective - plan.objective) <= self.settings.newton_tolerance):
-                break
-            com_lin_m = plan.com[1:]
-        return SolveReport(plan, solves, result)
+            u = layout.split(result.z)[0]
+            p = layout.prediction
+            com_lin_m = p.pos_x0 @ x0.T + p.pos_u @ u
+        plan = None
+        if best is not None:
+            z, objective, iteration = best
+            plan = self._plan(start_sample, x0, schedule, layout, z, objective, iteration, solves)
+        return SolveReport(plan, solves, result, build_s, solve_s)

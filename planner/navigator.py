@@ -34,6 +34,8 @@ class ReplanRecord:
     qp_solves: int
     newton_iterations: int
     wall_s: float
+    build_s: float  # of which building QPs [s]
+    solve_s: float  # of which in the QP backend [s]
 
 
 class Navigator:
@@ -96,16 +98,20 @@ class Navigator:
         n_max = settings.horizon
         com_lin = self.linearisation(x0, n_max) if obstacles is not None else None
         solves = 0
+        build_s = solve_s = 0.0
         for n in range(n_max, max(n_max - self.period, 1) - 1, -1):
             report = self.mpc.solve(x0, gait, n, reference_mps, obstacles,
                                     None if com_lin is None else com_lin[:n], start_sample=k)
             solves += report.qp_solves
+            build_s += report.build_s
+            solve_s += report.solve_s
             if report.plan is not None:
                 self.plan = report.plan
                 self.executed = 0
                 return ReplanRecord(k, n, False, solves, report.plan.newton_iterations,
-                                    time.perf_counter() - start)
-        return ReplanRecord(k, 0, True, solves, 0, time.perf_counter() - start)
+                                    time.perf_counter() - start, build_s, solve_s)
+        return ReplanRecord(k, 0, True, solves, 0, time.perf_counter() - start, build_s,
+                            solve_s)
 
     def control(self) -> tuple[float, float]:
         """CoP velocity ``(2,)`` [m/s] for the current sample; 0 past the plan's end."""

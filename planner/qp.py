@@ -3,8 +3,8 @@
 Every problem has the form::
 
     minimise    1/2 z^T H z + g^T z
-    subject to  E z = e                 (ne equality rows)
-                lower <= C z <= upper   (nc inequality rows, -inf/+inf allowed)
+    subject to  lower <= A z <= upper   (-inf/+inf allowed; the first n_eq rows have
+                                         lower == upper: equalities)
 
 Both backends bound their iterations and report an infeasible problem as
 ``QpStatus.INFEASIBLE`` rather than raising: the passive-safety scheme asks about infeasible
@@ -24,34 +24,29 @@ import numpy as np
 
 @dataclass(frozen=True)
 class QpProblem:
-    """The data of one QP; shapes ``H (nz, nz)``, ``g (nz,)``, ``E (ne, nz)``, ``C (nc, nz)``."""
+    """The data of one QP: ``H (nz, nz)``, ``g (nz,)``, and ``lower <= A z <= upper`` with
+    ``A (nc, nz)``, whose first ``n_eq`` rows are equalities (``lower == upper`` there)."""
 
     H: np.ndarray
     g: np.ndarray
-    E: np.ndarray
-    e: np.ndarray
-    C: np.ndarray
+    A: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
+    n_eq: int = 0
 
     @property
     def shape(self) -> tuple[int, int, int]:
-        """``(nz, ne, nc)``."""
-        return (self.H.shape[0], self.E.shape[0], self.C.shape[0])
+        """``(nz, n_eq, n_ineq)``."""
+        return (self.H.shape[0], self.n_eq, self.A.shape[0] - self.n_eq)
 
     def objective(self, z: np.ndarray) -> float:
         return float(0.5 * z @ self.H @ z + self.g @ z)
 
     def violation(self, z: np.ndarray) -> float:
         """Largest constraint violation of ``z`` (0 when feasible)."""
-        cz = self.C @ z
-        worst = max(
-            float(np.max(self.lower - cz, initial=0.0)),
-            float(np.max(cz - self.upper, initial=0.0)),
-        )
-        if len(self.e):
-            worst = max(worst, float(np.max(np.abs(self.E @ z - self.e))))
-        return worst
+        az = self.A @ z
+        return max(float(np.max(self.lower - az, initial=0.0)),
+                   float(np.max(az - self.upper, initial=0.0)))
 
 
 class QpStatus(enum.Enum):
@@ -109,21 +104,18 @@ class DaqpBackend(QpBackend):
         self._daqp = daqp
         self.max_iter = max_iter
         self.primal_tol = primal_tol
+        self._sense: dict[tuple[int, int], np.ndarray] = {}
 
     def solve(self, problem: QpProblem) -> QpResult:
-        ne = len(problem.e)
-        if ne:
-            a = np.vstack((problem.E, problem.C))
-            upper = np.concatenate((problem.e, problem.upper))
-            lower = np.concatenate((problem.e, problem.lower))
-            sense = np.zeros(len(upper), dtype=np.int32)
-            sense[:ne] = 5
-        else:
-            a, upper, lower = problem.C, problem.upper, problem.lower
-            sense = np.zeros(len(upper), dtype=np.int32)
+        rows = problem.A.shape[0]
+        sense = self._sense.get((rows, problem.n_eq))
+        if sense is None:
+            sense = np.zeros(rows, dtype=np.int32)
+            sense[:problem.n_eq] = 5  # equality rows
+            self._sense[(rows, problem.n_eq)] = sense
         start = time.perf_counter()
         z, fval, flag, info = self._daqp.solve(
-            problem.H, problem.g, a, upper, lower, sense,
+            problem.H, problem.g, problem.A, problem.upper, problem.lower, sense,
             iter_limit=self.max_iter, primal_tol=self.primal_tol,
         )
         elapsed = time.perf_counter() - start
@@ -175,8 +167,9 @@ class ProxsuiteBackend(QpBackend):
         shape = problem.shape
         qp = self._solver(shape)
         start = time.perf_counter()
-        args = (problem.H, problem.g, problem.E, problem.e, problem.C, problem.lower,
-                problem.upper)
+        ne = problem.n_eq
+        args = (problem.H, problem.g, problem.A[:ne], problem.lower[:ne], problem.A[ne:],
+                problem.lower[ne:], problem.upper[ne:])
         if self.warm_start and self._warm[shape]:
             qp.settings.initial_guess = self._px.WARM_START_WITH_PREVIOUS_RESULT
             qp.update(*args)

@@ -24,7 +24,8 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 import planner
-from planner import MpcSettings, Navigator, WalkingMpc
+from planner import MpcSettings, Navigator, ReplanRecord, WalkingMpc
+from planner.qp import QpBackend
 from planner.lipm import transition
 from sims.crowd import Crowd, CrowdSettings, make_crowd
 from sims.perception import Perception
@@ -90,6 +91,7 @@ class EpisodeConfig:
 class EpisodeResult:
     summary: dict
     trace: dict[str, np.ndarray]
+    replans: list[ReplanRecord]
 
 
 class _Substeps:
@@ -118,12 +120,17 @@ def scenario_crowd(config: EpisodeConfig) -> Crowd:
     return make_crowd(config.Z, _crowd_rng(config.seed)[0], config.crowd)
 
 
-def run_episode(config: EpisodeConfig, crowd: Crowd | None = None) -> EpisodeResult:
-    """Simulate one reduced-model episode; ``crowd`` overrides the seeded one (tests)."""
+def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
+                backend: QpBackend | None = None) -> EpisodeResult:
+    """Simulate one reduced-model episode.
+
+    ``crowd`` overrides the seeded crowd (constructed scenarios); ``backend`` the QP solver
+    named by the settings (benchmarks wrap it to record or time problems).
+    """
     wall_start = time.perf_counter()
     settings = config.settings
     robot = planner.profile(config.profile)
-    mpc = WalkingMpc(robot, settings)
+    mpc = WalkingMpc(robot, settings, backend)
     nav = Navigator(mpc, config.M, config.phase)
     crowd_rng, perception_rng = _crowd_rng(config.seed)
     if crowd is None:
@@ -219,7 +226,7 @@ def run_episode(config: EpisodeConfig, crowd: Crowd | None = None) -> EpisodeRes
     }
     if collision is not None:
         summary["collision_person"] = collision["person"]
-    return EpisodeResult(summary, trace)
+    return EpisodeResult(summary, trace, records)
 
 
 def _locate_collision(x, u, t, people, velocities, sigma0, omega, sub, d0) -> dict:

@@ -25,12 +25,13 @@ def normals(com_lin_m: np.ndarray, people_m: np.ndarray) -> np.ndarray:
     the constraint is then infeasible anyway.
     """
     d = com_lin_m[None, :, :] - people_m
-    norm = np.linalg.norm(d, axis=2, keepdims=True)
-    degenerate = norm[..., 0] < 1e-9
-    if np.any(degenerate):
+    norm = np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2)
+    degenerate = norm < 1e-9
+    if degenerate.any():
         d[degenerate] = (1.0, 0.0)
         norm[degenerate] = 1.0
-    return d / norm
+    d /= norm[..., None]
+    return d
 
 
 class CollisionAvoidance:
@@ -42,12 +43,23 @@ class CollisionAvoidance:
 
         ``x0 (2, 3)`` is the CoM state per axis at the re-planning instant.
         """
+        k = people_m.shape[0] * layout.n
+        c, lower = np.zeros((k, layout.nz)), np.empty(k)
+        self.write(layout, x0, people_m, sigma_m, com_lin_m, c, lower)
+        return c, lower, np.full(k, np.inf)
+
+    def write(self, layout: Layout, x0: np.ndarray, people_m: np.ndarray, sigma_m: np.ndarray,
+              com_lin_m: np.ndarray, c_out: np.ndarray, lower_out: np.ndarray) -> None:
+        """``rows`` into preallocated ``c_out (K n, nz)`` (footstep columns left untouched,
+        i.e. zero) and ``lower_out (K n,)``."""
         k, n = people_m.shape[0], layout.n
         nrm = normals(com_lin_m, people_m)  # (K, n, 2)
         pos_u = layout.prediction.pos_u
-        c = np.zeros((k, n, layout.nz))
-        c[:, :, layout.u_cols[0]] = nrm[:, :, 0:1] * pos_u
-        c[:, :, layout.u_cols[1]] = nrm[:, :, 1:2] * pos_u
-        free = (x0 @ layout.prediction.pos_x0.T).T  # (n, 2): CoM with u = 0
-        lower = sigma_m[None, :] + np.einsum("knd,knd->kn", nrm, people_m - free[None])
-        return c.reshape(k * n, layout.nz), lower.ravel(), np.full(k * n, np.inf)
+        c = c_out.reshape(k, n, layout.nz)
+        np.multiply(nrm[:, :, 0:1], pos_u, out=c[:, :, :n])
+        np.multiply(nrm[:, :, 1:2], pos_u, out=c[:, :, n:2 * n])
+        rel = people_m - (layout.prediction.pos_x0 @ x0.T)  # person minus CoM with u = 0
+        lower = lower_out.reshape(k, n)
+        np.multiply(nrm[..., 0], rel[..., 0], out=lower)
+        lower += nrm[..., 1] * rel[..., 1]
+        lower += sigma_m

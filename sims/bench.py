@@ -1,0 +1,121 @@
+"""``crowdwalk bench ...``: performance figures, measured in one run on this machine."""
+
+from __future__ import annotations
+
+import os
+import platform
+import time
+
+import numpy as np
+
+from planner.qp import DaqpBackend, ProxsuiteBackend, QpBackend, QpProblem, QpResult
+from sims.crowd import wall
+from sims.episode import EpisodeConfig, run_episode
+
+
+class RecordingBackend(QpBackend):
+    """Wraps a backend and keeps every problem it is asked, with its verdict."""
+
+    def __init__(self, inner: QpBackend) -> None:
+        self.inner = inner
+        self.name = inner.name
+        self.problems: list[tuple[QpProblem, QpResult]] = []
+
+    def solve(self, problem: QpProblem) -> QpResult:
+        result = self.inner.solve(problem)
+        # The MPC builds problems into reused buffers: keep a copy.
+        kept = QpProblem(problem.H.copy(), problem.g.copy(), problem.A.copy(),
+                         problem.lower.copy(), problem.upper.copy(), problem.n_eq)
+        self.problems.append((kept, result))
+        return result
+
+
+def harvest_problems(seeds=range(3)) -> list[tuple[QpProblem, QpResult]]:
+    """QPs of the project's own kind, with daqp's verdicts: a crowd-free walk, crowd episodes,
+    and a wall of people that forces infeasible re-plans."""
+    rec = RecordingBackend(DaqpBackend())
+    run_episode(EpisodeConfig(M=1, Z=0, duration=6.0), backend=rec)
+    for seed in seeds:
+        run_episode(EpisodeConfig(M=1, Z=32, seed=seed, duration=10.0), backend=rec)
+    run_episode(EpisodeConfig(M=4, Z=9, duration=8.0), crowd=wall(9, 8.0, 0.8, -1.0),
+                backend=rec)
+    return rec.problems
+
+
+def machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            cpu = next(line.split(":", 1)[1].strip() for line in f if "model name" in line)
+    except (OSError, StopIteration):
+        pass
+    return (f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, "
+            f"numpy {np.__version__}")
+
+
+def _stats(samples_s) -> str:
+    a = np.asarray(samples_s) * 1e3
+    if len(a) == 0:
+        return "n/a"
+    return f"median {np.median(a):8.3f} ms   p95 {np.percentile(a, 95):8.3f} ms   (n={len(a)})"
+
+
+def bench_planner(repeats: int = 200) -> dict:
+    """(a) building the QP, (b) the solve with each backend on feasible and infeasible QPs,
+    (c) the whole re-plan, and the ratio (c)/(b)."""
+    print(f"machine: {machine()}")
+    problems = harvest_problems()
+    feasible = [p for p, r in problems if r.ok]
+    infeasible = [p for p, r in problems if not r.ok]
+    rng = np.random.default_rng(0)
+    pick = rng.choice(len(feasible), min(repeats, len(feasible)), replace=False)
+    batches = {"feasible": [feasible[i] for i in pick], "infeasible": infeasible[:repeats]}
+    rows = [p.A.shape[0] for p in batches["feasible"]]
+    print(f"QPs harvested: {len(feasible)} feasible, {len(infeasible)} infeasible; "
+          f"nz = {batches['feasible'][0].shape[0]}, {min(rows)}..{max(rows)} inequality rows")
+    out: dict = {}
+    for backend in (DaqpBackend(), ProxsuiteBackend()):
+        for label, batch in batches.items():
+            times = []
+            for p in batch:
+                t = time.perf_counter()
+                backend.solve(p)
+                times.append(time.perf_counter() - t)
+            out[f"{backend.name}_{label}_ms"] = float(np.median(times) * 1e3) if times else None
+            print(f"(b) solve {backend.name:<10} {label:<10}  {_stats(times)}")
+    for name in ("daqp", "proxsuite"):
+        backend = DaqpBackend() if name == "daqp" else ProxsuiteBackend()
+        build, solve, whole = [], [], []
+        for seed in range(3):
+            r = run_episode(EpisodeConfig(M=1, Z=32, seed=seed), backend=backend)
+            build += [rec.build_s for rec in r.replans]
+            solve += [rec.solve_s for rec in r.replans]
+            whole += [rec.wall_s for rec in r.replans]
+        ratio = np.median(whole) / np.median(solve)
+        print(f"re-plans of Z=32, M=1 episodes with {name}:")
+        print(f"  (a) build QPs  {_stats(build)}")
+        print(f"  (b) solve QPs  {_stats(solve)}")
+        print(f"  (c) re-plan    {_stats(whole)}")
+        print(f"  (c)/(b) = {ratio:.2f}")
+        out[f"{name}_replan_ms"] = float(np.median(whole) * 1e3)
+        out[f"{name}_ratio"] = float(ratio)
+    return out
+
+
+def bench_episode(repeats: int = 5) -> dict:
+    """Median re-plan time and simulated seconds per wall second, Z = 32, M = 1."""
+    print(f"machine: {machine()}")
+    walls, replans, rates = [], [], []
+    for seed in range(repeats):
+        r = run_episode(EpisodeConfig(M=1, Z=32, seed=seed))
+        s = r.summary
+        simulated = len(r.trace["t"]) * 0.1
+        walls.append(s["wall_s"])
+        replans.append(s["replan_ms_median"])
+        rates.append(simulated / s["wall_s"])
+        print(f"seed {seed}: wall {s['wall_s']:.3f} s for {simulated:.1f} simulated s, "
+              f"re-plan median {s['replan_ms_median']:.3f} ms (max {s['replan_ms_max']:.2f}), "
+              f"Newton mean {s['newton_iterations_mean']:.2f}, collided {s['collided']}")
+    print(f"Z=32 M=1: episode wall median {np.median(walls):.3f} s, re-plan median "
+          f"{np.median(replans):.3f} ms, {np.median(rates):.0f} simulated s per wall s")
+    return {"wall_s": float(np.median(walls)), "replan_ms": float(np.median(replans))}

@@ -1,0 +1,72 @@
+"""Shared helpers: a reduced-model walk driven sample by sample, and an independent checker
+that verifies plans from their trajectories only (not from the QP matrices)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from planner import LEFT, RIGHT, Navigator, Plan, WalkingMpc, profile
+
+TOL = 1e-6
+
+
+@pytest.fixture
+def mpc() -> WalkingMpc:
+    return WalkingMpc(profile("paper"))
+
+
+def walk(mpc: WalkingMpc, samples: int, period: int = 1, reference=(0.5, 0.0),
+         stop_at: int | None = None, on_plan=None, phase: int = 0):
+    """Drive a navigator; returns executed states ``(samples + 1, 2, 3)`` and controls."""
+    nav = Navigator(mpc, period, phase)
+    a, b = mpc.lipm.A, mpc.lipm.B
+    x = np.zeros((2, 3))
+    states, controls, plans = [x], [], []
+    ref = np.asarray(reference, dtype=float)
+    for k in range(samples):
+        if stop_at is not None and k == stop_at:
+            nav.request_stop()
+            ref = np.zeros(2)
+        if nav.is_replan_sample(k):
+            rec = nav.replan(k, x, ref, None)
+            assert not rec.infeasible, f"re-plan at sample {k} infeasible"
+            plans.append(nav.plan)
+            if on_plan is not None:
+                on_plan(nav)
+        u = np.array(nav.control())
+        x = x @ a.T + np.outer(u, b)
+        nav.advance()
+        states.append(x)
+        controls.append(u)
+    return np.array(states), np.array(controls), plans, nav
+
+
+def check_plan(plan: Plan, mpc: WalkingMpc, first_foot_m, first_side: int) -> None:
+    """Every constraint of the method, from the plan's trajectories, to 1e-6."""
+    prof = mpc.profile
+    omega = mpc.lipm.omega
+    n = plan.n
+    cop = plan.cop[1:]  # CoP at the end of samples 0..n-1
+    centre, half = plan.support_centre_m, plan.support_half_m
+    assert np.all(np.abs(cop - centre) <= half + TOL), "CoP outside its support"
+    com = plan.com[1:]
+    assert np.all(np.abs(com - centre) <= np.asarray(prof.leg_stride_m) + TOL), "CoM out of reach"
+    # Terminal capture: the capture point stops.
+    xi_rate = plan.com_vel[n] + plan.com_acc[n] / omega
+    assert np.all(np.abs(xi_rate) <= TOL), f"capture point still moving: {xi_rate}"
+    # Footsteps alternate, with the right lateral gap and within the step region.
+    prev_m, prev_side = np.asarray(first_foot_m), first_side
+    for f, foot in zip(plan.schedule.footsteps, plan.footsteps_m, strict=True):
+        assert f.side != prev_side, "two footsteps of the same side in a row"
+        dy = foot[1] - prev_m[1]
+        sign = 1.0 if f.side == LEFT else -1.0
+        gap = sign * dy - prof.foot_width_m  # between the inner edges
+        assert gap >= prof.step_region.min_gap_m - TOL, f"leg crossing: gap {gap:.4f} m"
+        assert sign * dy <= prof.step_region.max_width_m + TOL
+        dx = foot[0] - prev_m[0]
+        assert -prof.step_region.backward_m - TOL <= dx <= prof.step_region.forward_m + TOL
+        prev_m, prev_side = foot, f.side
+
+
+__all__ = ["LEFT", "RIGHT", "TOL", "check_plan", "walk"]

@@ -25,8 +25,8 @@ import numpy as np
 
 import planner
 from planner import MpcSettings, Navigator, ReplanRecord, WalkingMpc
-from planner.qp import QpBackend
 from planner.lipm import transition
+from planner.qp import QpBackend
 from sims.crowd import Crowd, CrowdSettings, make_crowd
 from sims.perception import Perception
 
@@ -144,7 +144,7 @@ def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
     reference = np.asarray(settings.reference_velocity_mps, dtype=float)
     sigma0 = settings.min_distance_m
     z = crowd.size
-    n_samples = int(round(config.duration / dt))
+    n_samples = round(config.duration / dt)
 
     tr = {
         "t": np.arange(n_samples) * dt,

@@ -2,8 +2,8 @@
 
 import numpy as np
 import pytest
-
 from conftest import check_plan, walk
+
 from planner import RIGHT, MpcSettings, RobotProfile, StepRegion
 
 

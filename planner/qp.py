@@ -58,15 +58,40 @@ class QpStatus(enum.Enum):
 
 @dataclass(frozen=True)
 class QpResult:
+    """A backend's answer. ``dual (nc,)`` follows ``H z + g + A^T dual = 0``: positive on
+    rows at their upper bound, negative at their lower bound, zero elsewhere."""
+
     status: QpStatus
     z: np.ndarray | None
     objective: float
     iterations: int
     solve_s: float
+    dual: np.ndarray | None = None
 
     @property
     def ok(self) -> bool:
         return self.status is QpStatus.SOLVED
+
+
+@dataclass(frozen=True)
+class KktResiduals:
+    primal: float  # largest bound violation
+    dual: float  # largest entry of H z + g + A^T dual
+    complementarity: float  # largest |dual| x distance to the bound it pushes against
+
+
+def kkt_residuals(problem: QpProblem, z: np.ndarray, dual: np.ndarray) -> KktResiduals:
+    """Optimality residuals of a primal-dual pair (an independent check of a solver)."""
+    az = problem.A @ z
+    upper_gap = np.where(np.isfinite(problem.upper), problem.upper - az, 0.0)
+    lower_gap = np.where(np.isfinite(problem.lower), az - problem.lower, 0.0)
+    comp = np.maximum(np.maximum(dual, 0.0) * np.abs(upper_gap),
+                      np.maximum(-dual, 0.0) * np.abs(lower_gap))
+    return KktResiduals(
+        primal=problem.violation(z),
+        dual=float(np.max(np.abs(problem.H @ z + problem.g + problem.A.T @ dual))),
+        complementarity=float(np.max(comp, initial=0.0)),
+    )
 
 
 class QpError(RuntimeError):
@@ -122,7 +147,8 @@ class DaqpBackend(QpBackend):
         status = self._EXIT.get(int(flag), QpStatus.FAILED)
         if status is not QpStatus.SOLVED:
             return QpResult(status, None, float("nan"), int(info["iterations"]), elapsed)
-        return QpResult(status, np.asarray(z), float(fval), int(info["iterations"]), elapsed)
+        return QpResult(status, np.asarray(z), float(fval), int(info["iterations"]), elapsed,
+                        np.asarray(info["lam"]))
 
 
 class ProxsuiteBackend(QpBackend):
@@ -164,36 +190,44 @@ class ProxsuiteBackend(QpBackend):
         return qp
 
     def solve(self, problem: QpProblem) -> QpResult:
+        """Warm-started from the previous solution of the same shape; a warm start that does
+        not converge (the previous problem may be far from this one) is retried cold."""
         shape = problem.shape
         qp = self._solver(shape)
-        start = time.perf_counter()
         ne = problem.n_eq
         args = (problem.H, problem.g, problem.A[:ne], problem.lower[:ne], problem.A[ne:],
                 problem.lower[ne:], problem.upper[ne:])
-        if self.warm_start and self._warm[shape]:
+        start = time.perf_counter()
+        warm = self.warm_start and self._warm[shape]
+        status = self._run(qp, args, warm)
+        if warm and status is not QpStatus.SOLVED:
+            status = self._run(qp, args, False)
+        elapsed = time.perf_counter() - start
+        self._warm[shape] = self.warm_start and status is QpStatus.SOLVED
+        iterations = int(qp.results.info.iter)
+        if status is not QpStatus.SOLVED:
+            return QpResult(status, None, float("nan"), iterations, elapsed)
+        z = np.array(qp.results.x)
+        dual = np.concatenate((qp.results.y, qp.results.z))
+        return QpResult(status, z, problem.objective(z), iterations, elapsed, dual)
+
+    def _run(self, qp, args, warm: bool) -> QpStatus:
+        if warm:
             qp.settings.initial_guess = self._px.WARM_START_WITH_PREVIOUS_RESULT
             qp.update(*args)
         else:
             qp.settings.initial_guess = self._px.NO_INITIAL_GUESS
             qp.init(*args)
-            self._warm[shape] = self.warm_start
         qp.solve()
-        elapsed = time.perf_counter() - start
-        info = qp.results.info
         px = self._px.QPSolverOutput
-        if info.status == px.PROXQP_SOLVED:
-            status = QpStatus.SOLVED
-        elif info.status in (px.PROXQP_PRIMAL_INFEASIBLE, px.PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE):
-            status = QpStatus.INFEASIBLE
-        elif info.status == px.PROXQP_MAX_ITER_REACHED:
-            status = QpStatus.MAX_ITER
-        else:
-            status = QpStatus.FAILED
-        if status is not QpStatus.SOLVED:
-            self._warm[shape] = False  # do not warm-start from a failed solve
-            return QpResult(status, None, float("nan"), int(info.iter), elapsed)
-        z = np.array(qp.results.x)
-        return QpResult(status, z, problem.objective(z), int(info.iter), elapsed)
+        status = qp.results.info.status
+        if status == px.PROXQP_SOLVED:
+            return QpStatus.SOLVED
+        if status in (px.PROXQP_PRIMAL_INFEASIBLE, px.PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE):
+            return QpStatus.INFEASIBLE
+        if status == px.PROXQP_MAX_ITER_REACHED:
+            return QpStatus.MAX_ITER
+        return QpStatus.FAILED
 
 
 BACKENDS = {"daqp": DaqpBackend, "proxsuite": ProxsuiteBackend}

@@ -24,7 +24,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 import planner
-from planner import MpcSettings, Navigator, ReplanRecord, WalkingMpc
+from planner import MpcSettings, Navigator, Obstacles, ReplanRecord, WalkingMpc
 from planner.lipm import transition
 from planner.qp import QpBackend
 from sims.crowd import Crowd, CrowdSettings, make_crowd
@@ -87,6 +87,18 @@ class EpisodeConfig:
         return json.dumps(d, sort_keys=True)
 
 
+class EpisodeObserver:
+    """Hooks around every re-plan of an episode; both do nothing by default."""
+
+    def before_replan(self, k: int, nav: Navigator, x: np.ndarray,
+                      obstacles: Obstacles | None) -> None:
+        """Sample ``k``, the navigator before it re-plans, the state ``x (2, 3)``."""
+
+    def after_replan(self, k: int, nav: Navigator, x: np.ndarray, obstacles: Obstacles | None,
+                     record: ReplanRecord) -> None:
+        """The same, after the re-plan (``nav.plan`` is the plan now executed)."""
+
+
 @dataclass
 class EpisodeResult:
     summary: dict
@@ -121,11 +133,13 @@ def scenario_crowd(config: EpisodeConfig) -> Crowd:
 
 
 def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
-                backend: QpBackend | None = None) -> EpisodeResult:
+                backend: QpBackend | None = None,
+                observer: EpisodeObserver | None = None) -> EpisodeResult:
     """Simulate one reduced-model episode.
 
     ``crowd`` overrides the seeded crowd (constructed scenarios); ``backend`` the QP solver
-    named by the settings (benchmarks wrap it to record or time problems).
+    named by the settings (benchmarks wrap it to record or time problems); ``observer`` sees
+    every re-plan (tests check plans against what the robot perceived; recordings log them).
     """
     wall_start = time.perf_counter()
     settings = config.settings
@@ -173,8 +187,12 @@ def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
             obstacles = None
             if z:
                 obstacles, _ = perception.perceive(x[:, 0], people, crowd.velocities_mps)
+            if observer is not None:
+                observer.before_replan(k, nav, x, obstacles)
             rec = nav.replan(k, x, reference, obstacles)
             records.append(rec)
+            if observer is not None:
+                observer.after_replan(k, nav, x, obstacles, rec)
             fallback = rec.infeasible
             tr["replan"][k] = True
         u = np.array(nav.control())

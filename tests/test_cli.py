@@ -1,0 +1,112 @@
+"""The ``crowdwalk`` command line: summaries, traces, determinism and bad input."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from planner import PROFILES
+from sims.cli import main
+
+TIMING = {"wall_s", "replan_ms_median", "replan_ms_max"}
+SUMMARY_FIELDS = {
+    "M", "Z", "seed", "pos_unc", "vel_unc", "phase", "profile", "duration", "collided",
+    "collision_time", "at_rest_at_collision", "speed_at_collision", "min_distance",
+    "distance_travelled", "replans", "infeasible_replans", "fallback_samples", "qp_solves",
+    "newton_iterations_mean", "replan_ms_median", "replan_ms_max", "wall_s", "version",
+}
+ARGS = ["episode", "--M", "4", "--Z", "16", "--seed", "3", "--pos-unc", "0.15",
+        "--vel-unc", "0.05", "--duration", "8", "--json"]
+
+
+def _run(capsys, argv):
+    code = main(argv)
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_episode_json_and_trace(tmp_path, capsys) -> None:
+    trace = tmp_path / "ep.npz"
+    code, out, err = _run(capsys, [*ARGS, "--trace", str(trace)])
+    assert code == 0 and err == ""
+    summary = json.loads(out)
+    assert SUMMARY_FIELDS <= set(summary)
+    assert summary["M"] == 4 and summary["Z"] == 16 and summary["pos_unc"] == 0.15
+    with np.load(trace) as tr:
+        n = len(tr["t"])
+        assert n == (80 if not summary["collided"] else int(summary["collision_time"] / 0.1) + 1)
+        for key, shape in [("com", (n, 2)), ("com_vel", (n, 2)), ("com_acc", (n, 2)),
+                           ("cop", (n, 2)), ("support", (n, 2)), ("support_side", (n,)),
+                           ("people", (n, 16, 2)), ("people_vel", (n, 16, 2)),
+                           ("perceived", (n, 16)), ("replan", (n,)), ("fallback", (n,))]:
+            assert tr[key].shape == shape, key
+        assert tr["replan"].sum() == summary["replans"]
+        assert tr["fallback"].sum() == summary["fallback_samples"]
+        config = json.loads(str(tr["config"]))
+        assert config["M"] == 4 and config["robot"]["com_height_m"] == 0.8
+        np.testing.assert_allclose(tr["t"], 0.1 * np.arange(n))
+
+
+def test_same_arguments_same_results_in_process_and_across_processes(tmp_path, capsys) -> None:
+    outs, traces = [], []
+    for i in range(2):
+        path = tmp_path / f"a{i}.npz"
+        _, out, _ = _run(capsys, [*ARGS, "--trace", str(path)])
+        outs.append(out)
+        traces.append(path)
+    path = tmp_path / "b.npz"
+    proc = subprocess.run([sys.executable, "-m", "sims.cli", *ARGS, "--trace", str(path)],
+                          capture_output=True, text=True, check=True)
+    outs.append(proc.stdout)
+    traces.append(path)
+    summaries = [{k: v for k, v in json.loads(o).items() if k not in TIMING} for o in outs]
+    assert summaries[0] == summaries[1] == summaries[2]
+    loaded = [dict(np.load(p)) for p in traces]
+    for other in loaded[1:]:
+        assert set(other) == set(loaded[0])
+        for key in loaded[0]:
+            assert np.array_equal(loaded[0][key], other[key]), key
+            assert loaded[0][key].tobytes() == other[key].tobytes(), key
+
+
+def test_crowd_free_walk_summary(capsys) -> None:
+    code, out, _ = _run(capsys, ["episode", "--Z", "0", "--duration", "10", "--json"])
+    s = json.loads(out)
+    assert code == 0 and not s["collided"] and s["min_distance"] is None
+    assert 3.5 < s["distance_travelled"] < 5.0
+    assert s["infeasible_replans"] == 0 and s["replans"] == 25
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--M", "0"], "crowdwalk episode: --M: expected an integer in [1, 16], received 0"),
+        (["--M", "17"], "crowdwalk episode: --M: expected an integer in [1, 16], received 17"),
+        (["--Z", "-1"], "crowdwalk episode: --Z: expected an integer >= 0, received -1"),
+        (["--pos-unc", "-0.1"], "crowdwalk episode: --pos-unc: expected >= 0 m, received -0.1"),
+        (["--vel-unc", "-1"], "crowdwalk episode: --vel-unc: expected >= 0 m/s, received -1.0"),
+        (["--profile", "hrp4"],
+         f"crowdwalk episode: --profile: expected one of {sorted(PROFILES)}, received 'hrp4'"),
+        (["--M", "x"], "crowdwalk episode: argument --M: invalid int value: 'x'"),
+        (["--duration", "0"], "crowdwalk episode: --duration: expected > 0 s, received 0.0"),
+        (["--phase", "8"],
+         "crowdwalk episode: --phase: expected an integer in [0, 7], received 8"),
+    ],
+)
+def test_bad_input_is_one_line_exit_2_and_no_file(tmp_path, capsys, argv, message) -> None:
+    trace = tmp_path / "t.npz"
+    code, out, err = _run(capsys, ["episode", *argv, "--trace", str(trace)])
+    assert code == 2
+    assert err == message + "\n"
+    assert out == ""
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_unwritable_trace_path(tmp_path, capsys) -> None:
+    bad = tmp_path / "missing" / "t.npz"
+    code, _, err = _run(capsys, ["episode", "--Z", "0", "--trace", str(bad)])
+    assert code == 2
+    assert err.startswith("crowdwalk episode: --trace: directory ") and err.count("\n") == 1
+    assert not bad.parent.exists()

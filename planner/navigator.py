@@ -58,6 +58,10 @@ class Navigator:
         self.executed = 0  # samples of self.plan executed so far
         self.stop_requested = False
         self._initial = GaitState.initial(mpc.profile, mpc.settings, origin_m)
+        # Gain that cancels xi - p in one sample: xi - p evolves as
+        # e_{k+1} = e^{wT} e_k - (e^{wT} - 1)/w u_k.
+        growth = np.exp(mpc.lipm.omega * mpc.settings.sample_s)
+        self._deadbeat = mpc.lipm.omega * growth / (growth - 1.0)
 
     def is_replan_sample(self, k: int) -> bool:
         return k == 0 or (k >= self.phase and (k - self.phase) % self.period == 0)
@@ -113,12 +117,20 @@ class Navigator:
         return ReplanRecord(k, 0, True, solves, 0, time.perf_counter() - start, build_s,
                             solve_s)
 
-    def control(self) -> tuple[float, float]:
-        """CoP velocity ``(2,)`` [m/s] for the current sample; 0 past the plan's end."""
-        if self.plan is None or self.executed >= self.plan.n:
-            return (0.0, 0.0)
-        u = self.plan.cop_rate[self.executed]
-        return (float(u[0]), float(u[1]))
+    def control(self, x: np.ndarray) -> np.ndarray:
+        """CoP velocity ``(2,)`` [m/s] for the current sample, from the state ``x (2, 3)``.
+
+        Within a plan: the plan's input. Past its end the robot stands captured: the CoP stays
+        where it is, up to a deadbeat correction of the capture point's offset ``xi - p``
+        (which the QP leaves at ~1e-9 m). Without it that offset would grow as ``exp(w t)``
+        (the captured state is an unstable equilibrium of the open-loop pendulum) and reach
+        millimetres after about 4 s of rest.
+        """
+        if self.plan is not None and self.executed < self.plan.n:
+            return self.plan.cop_rate[self.executed]
+        omega = self.mpc.lipm.omega
+        offset = x[:, 0] + x[:, 1] / omega - (x[:, 0] - x[:, 2] / omega**2)
+        return self._deadbeat * offset
 
     @property
     def in_fallback(self) -> bool:

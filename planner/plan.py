@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -71,7 +72,7 @@ class Plan:
         """Capture point ``(n + 1, 2)`` [m]."""
         return capture_point(self.states, self.omega)
 
-    @property
+    @functools.cached_property
     def support_centre_m(self) -> np.ndarray:
         """Centre ``(n, 2)`` of the support holding the CoP at the end of each sample [m]."""
         return self.schedule.centres(self.footsteps_m)

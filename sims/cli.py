@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 
 class BadInput(Exception):
@@ -41,10 +42,86 @@ def build_parser() -> argparse.ArgumentParser:
     ep.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     ep.add_argument("--trace", metavar="PATH.npz", help="write the per-sample trace")
 
+    sw = sub.add_parser("sweep", help="many episodes over a grid, into a results database")
+    sw.add_argument("--preset", default=None, help="a grid by name (paper, smoke)")
+    sw.add_argument("--M", type=_int_list, default=None, help="planning periods, e.g. 1,4,8")
+    sw.add_argument("--Z", type=_int_list, default=None, help="crowd sizes, e.g. 8,16,32")
+    sw.add_argument("--pos-unc", type=_float_list, default=None, help="e.g. 0,0.15,0.3 [m]")
+    sw.add_argument("--vel-unc", type=_float_list, default=None, help="e.g. 0,0.05,0.1 [m/s]")
+    sw.add_argument("--phase", type=_int_list, default=None, help="re-planning offsets")
+    sw.add_argument("--crowds", type=int, default=None, help="crowds (seeds 0..crowds-1)")
+    sw.add_argument("--duration", type=float, default=None, help="episode length [s]")
+    sw.add_argument("--profile", default=None, help="robot profile (default: paper)")
+    sw.add_argument("--workers", type=int, default=None, help="worker processes [all cores]")
+    sw.add_argument("--db", default="logs/study.sqlite", help="results database")
+    sw.add_argument("--backend", default="local", choices=["local", "ray"])
+    sw.add_argument("--address", default=None, help="Ray cluster address (default: local)")
+    sw.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+    rp = sub.add_parser("report", help="tables and plots from a results database")
+    rp.add_argument("--db", default="logs/study.sqlite")
+    rp.add_argument("--out", default=None, help="folder for Markdown, CSV and PNG files")
+
     bench = sub.add_parser("bench", help="performance figures")
     bench.add_argument("what", choices=["planner", "episode"])
     bench.add_argument("--repeats", type=int, default=None)
     return parser
+
+
+def _int_list(text: str) -> list[int]:
+    try:
+        return [int(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected integers separated by commas, "
+                                         f"received {text!r}") from None
+
+
+def _float_list(text: str) -> list[float]:
+    try:
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected numbers separated by commas, "
+                                         f"received {text!r}") from None
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from sims.executors import executor_factory
+    from sims.files import check_writable
+    from sims.sweep import Grid, grid_from_preset, run_sweep
+
+    explicit = {"M": args.M, "Z": args.Z, "pos_unc": args.pos_unc, "vel_unc": args.vel_unc,
+                "phase": args.phase, "crowds": args.crowds, "duration": args.duration,
+                "profile": args.profile}
+    try:
+        if args.preset:
+            grid = grid_from_preset(args.preset, **explicit)
+        else:
+            missing = [f"--{k.replace('_', '-')}" for k in ("M", "Z", "crowds")
+                       if explicit[k] is None]
+            if missing:
+                raise ValueError(f"expected --preset or explicit lists; missing "
+                                 f"{', '.join(missing)}")
+            defaults = {"pos_unc": [0.0], "vel_unc": [0.0], "phase": [0], "duration": 20.0,
+                        "profile": "paper"}
+            grid = Grid(**{k: v if v is not None else defaults[k] for k, v in explicit.items()})
+        factory = executor_factory(args.backend, args.workers, args.address)
+        if not Path(args.db).exists():
+            check_writable(args.db, "--db")
+    except ValueError as e:
+        raise BadInput(f"crowdwalk sweep: {_as_option(str(e))}") from None
+    configs = grid.configs()
+    result = run_sweep(configs, args.db, factory, quiet=args.quiet)
+    print(json.dumps(result))
+    return 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from sims.report import write_report
+
+    if not Path(args.db).is_file():
+        raise BadInput(f"crowdwalk report: --db: no database at {args.db!r}")
+    print(write_report(args.db, args.out))
+    return 0
 
 
 def _cmd_episode(args: argparse.Namespace) -> int:
@@ -73,7 +150,9 @@ def _cmd_episode(args: argparse.Namespace) -> int:
 def _as_option(message: str) -> str:
     """``"M: expected ..."`` -> ``"--M: expected ..."`` for the parameters that are options."""
     head, _, rest = message.partition(":")
-    if head in {"M", "Z", "seed", "pos-unc", "vel-unc", "duration", "phase", "profile"}:
+    head = head.replace("_", "-")
+    if head in {"M", "Z", "seed", "pos-unc", "vel-unc", "duration", "phase", "profile",
+                "crowds", "preset"}:
         return f"--{head}:{rest}"
     return message
 
@@ -92,7 +171,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
-        handlers = {"episode": _cmd_episode, "bench": _cmd_bench}
+        handlers = {"episode": _cmd_episode, "sweep": _cmd_sweep, "report": _cmd_report,
+                    "bench": _cmd_bench}
         return handlers[args.command](args)
     except BadInput as e:
         print(str(e).splitlines()[0], file=sys.stderr)

@@ -17,6 +17,7 @@ section 8: capture point on the CoP (within 1 mm) and CoP velocity zero (below 1
 
 from __future__ import annotations
 
+import functools
 import json
 import time
 from dataclasses import asdict, dataclass, field
@@ -35,6 +36,7 @@ AT_REST_CAPTURE_M = 1e-3
 AT_REST_COP_RATE_MPS = 1e-3
 
 
+@functools.cache
 def version() -> str:
     try:
         from importlib.metadata import version as v
@@ -160,20 +162,13 @@ def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
     z = crowd.size
     n_samples = round(config.duration / dt)
 
-    tr = {
-        "t": np.arange(n_samples) * dt,
-        "com": np.zeros((n_samples, 2)),
-        "com_vel": np.zeros((n_samples, 2)),
-        "com_acc": np.zeros((n_samples, 2)),
-        "cop": np.zeros((n_samples, 2)),
-        "support": np.zeros((n_samples, 2)),
-        "support_side": np.zeros(n_samples, dtype=np.int8),
-        "people": np.zeros((n_samples, z, 2)),
-        "people_vel": np.broadcast_to(crowd.velocities_mps, (n_samples, z, 2)).copy(),
-        "perceived": np.zeros((n_samples, z), dtype=bool),
-        "replan": np.zeros(n_samples, dtype=bool),
-        "fallback": np.zeros(n_samples, dtype=bool),
-    }
+    states = np.zeros((n_samples, 2, 3))
+    support = np.zeros((n_samples, 2))
+    support_side = np.zeros(n_samples, dtype=np.int8)
+    replanned = np.zeros(n_samples, dtype=bool)
+    in_fallback = np.zeros(n_samples, dtype=bool)
+    velocities = crowd.velocities_mps
+    reach_in_sample = np.linalg.norm(velocities, axis=1) * dt  # how far each person walks [m]
     x = np.zeros((2, 3))
     records = []
     min_distance = np.inf
@@ -182,11 +177,11 @@ def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
     rows = n_samples
     for k in range(n_samples):
         t = k * dt
-        people = crowd.positions_m + t * crowd.velocities_mps
+        people = crowd.positions_m + t * velocities
         if nav.is_replan_sample(k):
             obstacles = None
             if z:
-                obstacles, _ = perception.perceive(x[:, 0], people, crowd.velocities_mps)
+                obstacles, _ = perception.perceive(x[:, 0], people, velocities)
             if observer is not None:
                 observer.before_replan(k, nav, x, obstacles)
             rec = nav.replan(k, x, reference, obstacles)
@@ -194,32 +189,52 @@ def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
             if observer is not None:
                 observer.after_replan(k, nav, x, obstacles, rec)
             fallback = rec.infeasible
-            tr["replan"][k] = True
-        u = np.array(nav.control())
-        centre, side = nav.support()
-        tr["com"][k], tr["com_vel"][k], tr["com_acc"][k] = x[:, 0], x[:, 1], x[:, 2]
-        tr["cop"][k] = x[:, 0] - x[:, 2] / omega**2
-        tr["support"][k], tr["support_side"][k] = centre, side
-        tr["people"][k] = people
-        tr["fallback"][k] = fallback
+            replanned[k] = True
+        u = nav.control(x)
+        states[k] = x
+        support[k], support_side[k] = nav.support()
+        in_fallback[k] = fallback
         if z:
-            d0 = np.linalg.norm(people - x[:, 0], axis=1)
-            tr["perceived"][k] = d0 < settings.perception_range_m
-            # Continuous-time check over [t, t + dt].
+            rel = people - x[:, 0]
+            d0 = np.sqrt(rel[:, 0] ** 2 + rel[:, 1] ** 2)
             com_sub = sub.com(x, u)  # (S, 2)
-            people_sub = people[None] + sub.tau[:, None, None] * crowd.velocities_mps[None]
-            d = np.linalg.norm(people_sub - com_sub[:, None, :], axis=2)  # (S, Z)
-            min_distance = min(min_distance, float(d0.min()), float(d.min()))
-            if d0.min() < sigma0 or d.min() < sigma0:
-                collision = _locate_collision(x, u, t, people, crowd.velocities_mps, sigma0,
-                                              omega, sub, d0)
-                rows = k + 1
-                break
+            # Lower bound of any distance inside the sample (triangle inequality): if it
+            # cannot beat the minimum so far (>= sigma0), the 10 ms check can be skipped.
+            drift = np.sqrt(np.max(np.sum((com_sub - x[:, 0]) ** 2, axis=1)))
+            bound = float(np.min(d0 - reach_in_sample)) - drift
+            d0_min = float(d0.min())
+            if bound < min_distance:
+                people_sub = people[None] + sub.tau[:, None, None] * velocities[None]
+                diff = people_sub - com_sub[:, None, :]
+                d = np.sqrt(diff[..., 0] ** 2 + diff[..., 1] ** 2)  # (S, Z)
+                min_distance = min(min_distance, d0_min, float(d.min()))
+                if min_distance < sigma0:
+                    collision = _locate_collision(x, u, t, people, velocities, sigma0, omega,
+                                                  sub, d0)
+                    rows = k + 1
+                    break
         x = x @ a_t + np.outer(u, b)
         nav.advance()
 
-    trace = {key: (val[:rows] if key != "config" else val) for key, val in tr.items()}
-    trace["config"] = np.array(config.to_json())
+    t_samples = np.arange(rows) * dt
+    people_all = crowd.at(t_samples)  # (n, Z, 2)
+    states = states[:rows]
+    tr = {
+        "t": t_samples,
+        "com": states[:, :, 0].copy(),
+        "com_vel": states[:, :, 1].copy(),
+        "com_acc": states[:, :, 2].copy(),
+        "cop": states[:, :, 0] - states[:, :, 2] / omega**2,
+        "support": support[:rows],
+        "support_side": support_side[:rows],
+        "people": people_all,
+        "people_vel": np.broadcast_to(velocities, (rows, z, 2)).copy(),
+        "perceived": np.linalg.norm(people_all - states[:, None, :, 0], axis=2)
+        < settings.perception_range_m,
+        "replan": replanned[:rows],
+        "fallback": in_fallback[:rows],
+    }
+    trace = {**tr, "config": np.array(config.to_json())}
     replan_ms = np.array([r.wall_s for r in records]) * 1e3
     newton = [r.newton_iterations for r in records if not r.infeasible]
     summary = {

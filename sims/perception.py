@@ -17,10 +17,13 @@ from planner import Obstacles
 
 def uniform_in_disc(rng: np.random.Generator, count: int, radius: float) -> np.ndarray:
     """``count`` points ``(count, 2)`` uniform in the disc of ``radius``."""
-    u = rng.uniform(size=(count, 2))
-    r = radius * np.sqrt(u[:, 0])
-    a = 2 * np.pi * u[:, 1]
-    return np.column_stack((r * np.cos(a), r * np.sin(a)))
+    u = rng.uniform(size=(2, count))
+    r = radius * np.sqrt(u[0])
+    a = 2 * np.pi * u[1]
+    out = np.empty((count, 2))
+    out[:, 0] = r * np.cos(a)
+    out[:, 1] = r * np.sin(a)
+    return out
 
 
 class Perception:

@@ -34,7 +34,7 @@ def walk(mpc: WalkingMpc, samples: int, period: int = 1, reference=(0.5, 0.0),
             plans.append(nav.plan)
             if on_plan is not None:
                 on_plan(nav)
-        u = np.array(nav.control())
+        u = nav.control(x)
         x = x @ a.T + np.outer(u, b)
         nav.advance()
         states.append(x)

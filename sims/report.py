@@ -1,0 +1,200 @@
+"""``crowdwalk report``: the study's tables (PROTOCOL section 10) and plots from a database.
+
+Table A counts collisions per planning period M and crowd size Z (over crowds and
+uncertainties), Table B per uncertainty pair and M (over crowds and crowd sizes). Each cell
+gives the collisions, the episodes, the rate with its 95 % Wilson score interval, and how many
+collisions happened while the robot was still moving (passive safety says: none without
+uncertainty). The paired comparison uses the fact that every M sees the same crowds.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections import defaultdict
+from dataclasses import dataclass
+from pathlib import Path
+
+from sims.store import Store
+
+
+def wilson(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """95 % Wilson score interval of a proportion k / n."""
+    if n == 0:
+        return (float("nan"), float("nan"))
+    p = k / n
+    denom = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+@dataclass(frozen=True)
+class Cell:
+    collisions: int
+    episodes: int
+    moving: int  # collisions while the robot was not at rest
+
+    @property
+    def rate(self) -> float:
+        return self.collisions / self.episodes if self.episodes else float("nan")
+
+    @property
+    def interval(self) -> tuple[float, float]:
+        return wilson(self.collisions, self.episodes)
+
+    def text(self) -> str:
+        lo, hi = self.interval
+        return (f"{self.collisions}/{self.episodes} ({100 * self.rate:.1f} % "
+                f"[{100 * lo:.1f}, {100 * hi:.1f}]) moving {self.moving}")
+
+
+def _cells(rows: list[dict], row_key, col_key) -> dict[tuple, Cell]:
+    acc: dict[tuple, list[int]] = defaultdict(lambda: [0, 0, 0])
+    for r in rows:
+        a = acc[(row_key(r), col_key(r))]
+        a[1] += 1
+        if r["collided"]:
+            a[0] += 1
+            a[2] += not r["at_rest_at_collision"]
+    return {k: Cell(*v) for k, v in acc.items()}
+
+
+def table_a(rows: list[dict]) -> dict[tuple, Cell]:
+    """``(M, Z) -> Cell``."""
+    return _cells(rows, lambda r: r["M"], lambda r: r["Z"])
+
+
+def table_b(rows: list[dict]) -> dict[tuple, Cell]:
+    """``((pos_unc, vel_unc), M) -> Cell``."""
+    return _cells(rows, lambda r: (r["pos_unc"], r["vel_unc"]), lambda r: r["M"])
+
+
+def paired(rows: list[dict], m_a: int = 1, m_b: int = 8) -> dict:
+    """For scenarios run with both ``m_a`` and ``m_b``: how often one avoided a collision that
+    the other did not, per crowd size and overall."""
+    by_scenario: dict[tuple, dict[int, bool]] = defaultdict(dict)
+    for r in rows:
+        key = (r["Z"], r["seed"], r["pos_unc"], r["vel_unc"], r["phase"], r["profile"],
+               r["duration"])
+        by_scenario[key][r["M"]] = bool(r["collided"])
+    out: dict = defaultdict(lambda: {"pairs": 0, "a_only_avoided": 0, "b_only_avoided": 0})
+    for key, verdicts in by_scenario.items():
+        if m_a in verdicts and m_b in verdicts:
+            for group in (key[0], "all"):
+                c = out[group]
+                c["pairs"] += 1
+                c["a_only_avoided"] += (not verdicts[m_a]) and verdicts[m_b]
+                c["b_only_avoided"] += verdicts[m_a] and not verdicts[m_b]
+    return dict(out)
+
+
+def _fmt_unc(pair: tuple[float, float]) -> str:
+    return f"({pair[0]:g} m, {pair[1]:g} m/s)"
+
+
+def _markdown(title: str, cells: dict[tuple, Cell], row_name, fmt_row, fmt_col) -> list[str]:
+    row_keys = sorted({k[0] for k in cells})
+    col_keys = sorted({k[1] for k in cells})
+    lines = [f"### {title}", "", "| " + " | ".join([row_name, *map(fmt_col, col_keys)]) + " |",
+             "|" + " --- |" * (len(col_keys) + 1)]
+    for rk in row_keys:
+        texts = [cells[(rk, ck)].text() if (rk, ck) in cells else "" for ck in col_keys]
+        lines.append("| " + " | ".join([fmt_row(rk), *texts]) + " |")
+    return [*lines, ""]
+
+
+def _csv(path: Path, cells: dict[tuple, Cell], names: tuple[str, ...]) -> None:
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow([*names, "collisions", "episodes", "rate", "ci_low", "ci_high", "moving"])
+        for key in sorted(cells):
+            c = cells[key]
+            flat = [*key[0], key[1]] if isinstance(key[0], tuple) else list(key)
+            w.writerow([*flat, c.collisions, c.episodes, f"{c.rate:.6f}",
+                        f"{c.interval[0]:.6f}", f"{c.interval[1]:.6f}", c.moving])
+
+
+def build_report(rows: list[dict]) -> tuple[str, dict]:
+    """Markdown text and the tables."""
+    a, b = table_a(rows), table_b(rows)
+    pairs = paired(rows)
+    profiles = sorted({r["profile"] for r in rows})
+    regions = sorted({r.get("step_region") or "" for r in rows})
+    lines = ["# Planning-period study", "",
+             f"{len(rows)} episodes; profile(s) {', '.join(profiles)}; step region "
+             f"{'; '.join(regions)}.", "",
+             "Each cell: collisions/episodes (rate [95 % Wilson interval]), and the "
+             "collisions that happened while the robot was moving.", ""]
+    lines += _markdown("Table A: collisions per planning period M and crowd size Z", a, "M",
+                       str, lambda z: f"Z = {z}")
+    lines += _markdown("Table B: collisions per uncertainty (position, velocity) and M", b,
+                       "uncertainty", _fmt_unc, lambda m: f"M = {m}")
+    if pairs:
+        lines += ["### Paired crowds: M = 1 against M = 8", "",
+                  "| crowd | pairs | only M = 1 avoided | only M = 8 avoided |",
+                  "| --- | --- | --- | --- |"]
+        for group in sorted(pairs, key=lambda g: (g == "all", 0 if g == "all" else g)):
+            c = pairs[group]
+            label = "all" if group == "all" else f"Z = {group}"
+            lines.append(f"| {label} | {c['pairs']} | {c['a_only_avoided']} | "
+                         f"{c['b_only_avoided']} |")
+        lines.append("")
+    return "\n".join(lines), {"A": a, "B": b, "paired": pairs}
+
+
+def write_report(db: str | Path, out: str | Path | None) -> str:
+    with Store(db) as store:
+        rows = store.rows("done")
+    text, tables = build_report(rows)
+    if out is not None:
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "report.md").write_text(text + "\n")
+        _csv(out / "table_a.csv", tables["A"], ("M", "Z"))
+        _csv(out / "table_b.csv", tables["B"], ("pos_unc", "vel_unc", "M"))
+        _plots(out, tables)
+    return text
+
+
+def _plots(out: Path, tables: dict) -> None:
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:  # plots are the optional "report" extra
+        return
+    a, b = tables["A"], tables["B"]
+
+    def errors(cells: list[Cell]) -> list[list[float]]:
+        return [[max(0.0, 100 * (c.rate - c.interval[0])) for c in cells],
+                [max(0.0, 100 * (c.interval[1] - c.rate)) for c in cells]]
+
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    for z in sorted({k[1] for k in a}):
+        ms = sorted(m for (m, zz) in a if zz == z)
+        cells = [a[(m, z)] for m in ms]
+        ax.errorbar(ms, [100 * c.rate for c in cells], yerr=errors(cells), marker="o", capsize=3, label=f"Z = {z}")
+    ax.set_xlabel("planning period M [samples of 0.1 s]")
+    ax.set_ylabel("collision rate [%]")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "rate_vs_M.png", dpi=120)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    pairs = sorted({k[0] for k in b})
+    for m in sorted({k[1] for k in b}):
+        xs = [i for i, p in enumerate(pairs) if (p, m) in b]
+        cells = [b[(pairs[i], m)] for i in xs]
+        ax.errorbar(xs, [100 * c.rate for c in cells], yerr=errors(cells), marker="o", capsize=3, label=f"M = {m}")
+    ax.set_xticks(range(len(pairs)), [f"{p:g}, {v:g}" for p, v in pairs], rotation=30)
+    ax.set_xlabel("uncertainty: position [m], velocity [m/s]")
+    ax.set_ylabel("collision rate [%]")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "rate_vs_uncertainty.png", dpi=120)
+    plt.close(fig)

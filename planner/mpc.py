@@ -9,6 +9,7 @@ the collision rows.
 
 from __future__ import annotations
 
+import threading
 import time
 from dataclasses import dataclass
 
@@ -89,6 +90,22 @@ class SolveReport:
     solve_s: float  # time spent in the QP backend [s]
 
 
+_THREAD = threading.local()
+
+
+def _structure_caches(profile: RobotProfile, settings: MpcSettings) -> tuple[dict, dict]:
+    """Caches of what depends only on the schedule structure, shared by every MPC of the same
+    profile and settings in this thread (episodes of a sweep reuse them; the buffers they
+    hold are written by every build, hence one set per thread)."""
+    caches = getattr(_THREAD, "caches", None)
+    if caches is None:
+        caches = _THREAD.caches = {}
+    key = (profile, settings)
+    if key not in caches:
+        caches[key] = ({}, {})
+    return caches[key]
+
+
 class WalkingMpc:
     """Herdt-style walking MPC with automatic footsteps and terminal capturability."""
 
@@ -102,8 +119,7 @@ class WalkingMpc:
         self.inequalities = (CopInSupport(), ComReach(), StepInRegion())
         self.capture = TerminalCapture(profile.omega)
         self.collision = CollisionAvoidance()
-        self._predictions: dict = {}
-        self._cache: dict[tuple, _Cached] = {}
+        self._predictions, self._cache = _structure_caches(profile, self.settings)
 
     # -- building ---------------------------------------------------------------------------
     def schedule(self, gait: GaitState, n: int) -> Schedule:

@@ -175,7 +175,8 @@ def _plots(out: Path, tables: dict) -> None:
     for z in sorted({k[1] for k in a}):
         ms = sorted(m for (m, zz) in a if zz == z)
         cells = [a[(m, z)] for m in ms]
-        ax.errorbar(ms, [100 * c.rate for c in cells], yerr=errors(cells), marker="o", capsize=3, label=f"Z = {z}")
+        ax.errorbar(ms, [100 * c.rate for c in cells], yerr=errors(cells), marker="o",
+                    capsize=3, label=f"Z = {z}")
     ax.set_xlabel("planning period M [samples of 0.1 s]")
     ax.set_ylabel("collision rate [%]")
     ax.legend()
@@ -189,7 +190,8 @@ def _plots(out: Path, tables: dict) -> None:
     for m in sorted({k[1] for k in b}):
         xs = [i for i, p in enumerate(pairs) if (p, m) in b]
         cells = [b[(pairs[i], m)] for i in xs]
-        ax.errorbar(xs, [100 * c.rate for c in cells], yerr=errors(cells), marker="o", capsize=3, label=f"M = {m}")
+        ax.errorbar(xs, [100 * c.rate for c in cells], yerr=errors(cells), marker="o",
+                    capsize=3, label=f"M = {m}")
     ax.set_xticks(range(len(pairs)), [f"{p:g}, {v:g}" for p, v in pairs], rotation=30)
     ax.set_xlabel("uncertainty: position [m], velocity [m/s]")
     ax.set_ylabel("collision rate [%]")

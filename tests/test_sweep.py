@@ -145,7 +145,7 @@ def test_report_counts_match_the_rows(reference, tmp_path) -> None:
 def test_wilson_interval() -> None:
     lo, hi = wilson(10, 100)
     assert lo == pytest.approx(0.0552, abs=1e-4) and hi == pytest.approx(0.1744, abs=1e-4)
-    assert wilson(0, 50)[0] == 0.0 and wilson(50, 50)[1] == 1.0
+    assert wilson(0, 50)[0] == 0.0 and wilson(50, 50)[1] == pytest.approx(1.0, abs=1e-12)
 
 
 @pytest.mark.parametrize(

@@ -1,0 +1,80 @@
+"""The humanoid in Pinocchio: free-flyer model, the SRDF's initial posture, frame ids."""
+
+from __future__ import annotations
+
+import functools
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from models.description import RobotDescription, share_dir, srdf_path, urdf_path
+
+
+@dataclass(frozen=True)
+class PinocchioRobot:
+    """Pinocchio's model (constant) and the ids of the frames the controllers use.
+
+    Keep Pinocchio's split: this holds the ``Model``; every user owns its ``Data``.
+    """
+
+    desc: RobotDescription
+    model: pin.Model
+    q_initial: np.ndarray  # (nq,) initial posture, base on the floor
+    left_sole: int
+    right_sole: int
+    left_hand: int
+    right_hand: int
+    torso: int
+
+    @property
+    def mass_kg(self) -> float:
+        return float(sum(i.mass for i in self.model.inertias))
+
+    def data(self) -> pin.Data:
+        return self.model.createData()
+
+    def visual_model(self) -> pin.GeometryModel:
+        """Visual meshes (for recordings), loaded on demand."""
+        return pin.buildGeomFromUrdf(self.model, str(urdf_path(self.desc)), pin.VISUAL,
+                                     package_dirs=[str(share_dir())])
+
+
+def srdf_posture(desc: RobotDescription, model: pin.Model) -> np.ndarray:
+    """The SRDF group state ``desc.initial_posture`` as a configuration ``(nq,)``."""
+    root = ET.parse(srdf_path(desc)).getroot()
+    state = next((g for g in root.iter("group_state")
+                  if g.get("name") == desc.initial_posture), None)
+    if state is None:
+        raise ValueError(f"{srdf_path(desc)}: no group_state {desc.initial_posture!r}")
+    q = pin.neutral(model)
+    for joint in state.iter("joint"):
+        name, values = joint.get("name"), [float(v) for v in joint.get("value").split()]
+        if name == "root_joint":
+            q[:7] = values
+        elif model.existJointName(name):
+            jid = model.getJointId(name)
+            q[model.joints[jid].idx_q] = values[0]
+    return q
+
+
+def _on_floor(model: pin.Model, q: np.ndarray, left: int, right: int) -> np.ndarray:
+    """Shift the base vertically so that the lower sole touches z = 0."""
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    q = q.copy()
+    q[2] -= min(data.oMf[left].translation[2], data.oMf[right].translation[2])
+    return q
+
+
+@functools.cache
+def load(desc: RobotDescription) -> PinocchioRobot:
+    model = pin.buildModelFromUrdf(str(urdf_path(desc)), pin.JointModelFreeFlyer())
+    ids = {k: model.getFrameId(getattr(desc, k))
+           for k in ("left_sole", "right_sole", "left_hand", "right_hand", "torso")}
+    for key, fid in ids.items():
+        if fid >= model.nframes:
+            raise ValueError(f"{desc.name}: frame {getattr(desc, key)!r} not in the URDF")
+    q0 = _on_floor(model, srdf_posture(desc, model), ids["left_sole"], ids["right_sole"])
+    return PinocchioRobot(desc, model, q0, **ids)

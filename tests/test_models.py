@@ -1,0 +1,135 @@
+"""The humanoid in Pinocchio and MuJoCo: same kinematics and masses, standing, pedestrians."""
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from models.description import TALOS, robots_dir
+from models.mapping import JointMap
+from models.mujoco_model import build
+from models.pedestrians import PEDESTRIAN, place, robot_contacts
+from models.pinocchio_model import load
+
+pytestmark = pytest.mark.fullbody
+
+
+@pytest.fixture(scope="module")
+def pin_robot():
+    return load(TALOS)
+
+
+@pytest.fixture(scope="module")
+def mj_robot():
+    return build(TALOS, pedestrians=1)
+
+
+def _random_q(model: pin.Model, rng: np.random.Generator) -> np.ndarray:
+    q = pin.neutral(model)
+    lo, hi = model.lowerPositionLimit[7:], model.upperPositionLimit[7:]
+    q[7:] = rng.uniform(lo, hi)
+    q[:3] = rng.uniform(-1, 1, 3)
+    quat = rng.normal(size=4)
+    q[3:7] = quat / np.linalg.norm(quat)
+    return q
+
+
+def test_the_urdf_is_found_through_the_installed_distribution() -> None:
+    assert (robots_dir() / TALOS.urdf).is_file()
+    assert robots_dir().name == "robots"
+
+
+def test_placements_masses_and_com_agree(pin_robot, mj_robot) -> None:
+    model, data = pin_robot.model, pin_robot.data()
+    mj, mjd = mj_robot.model, mj_robot.data()
+    jmap = JointMap(model, mj_robot)
+    assert model.nv == 38 and mj.nv == 38
+    frames = {name: getattr(TALOS, name) for name in
+              ("left_sole", "right_sole", "left_hand", "right_hand", "torso")}
+    bodies = {k: mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, v) for k, v in frames.items()}
+    assert pin_robot.mass_kg == pytest.approx(float(mj.body_subtreemass[1]), abs=1e-6)
+    rng = np.random.default_rng(0)
+    root = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, TALOS.root_link)
+    for _ in range(100):
+        q = _random_q(model, rng)
+        pin.framesForwardKinematics(model, data, q)
+        com = pin.centerOfMass(model, data, q)
+        jmap.q_to_mujoco(q, mjd.qpos)
+        mujoco.mj_kinematics(mj, mjd)
+        mujoco.mj_comPos(mj, mjd)
+        for key, frame in frames.items():
+            world_from_frame = data.oMf[model.getFrameId(frame)]
+            b = bodies[key]
+            np.testing.assert_allclose(mjd.xpos[b], world_from_frame.translation, atol=1e-6)
+            rot_err = pin.log3(world_from_frame.rotation.T @ mjd.xmat[b].reshape(3, 3))
+            assert np.linalg.norm(rot_err) < 1e-6
+        np.testing.assert_allclose(mjd.subtree_com[root], com, atol=1e-6)
+        np.testing.assert_allclose(jmap.q_from_mujoco(mjd.qpos), q, atol=1e-12)
+
+
+def test_velocity_mapping_round_trip(pin_robot, mj_robot) -> None:
+    jmap = JointMap(pin_robot.model, mj_robot)
+    rng = np.random.default_rng(1)
+    q = _random_q(pin_robot.model, rng)
+    v = rng.normal(size=pin_robot.model.nv)
+    qpos = jmap.q_to_mujoco(q)
+    np.testing.assert_allclose(jmap.v_from_mujoco(qpos, jmap.v_to_mujoco(q, v)), v, atol=1e-12)
+    # The base's world-frame velocity agrees with Pinocchio's frame velocity.
+    data = pin_robot.data()
+    pin.forwardKinematics(pin_robot.model, data, q, v)
+    world_v = pin.getFrameVelocity(pin_robot.model, data, 1, pin.LOCAL_WORLD_ALIGNED).linear
+    np.testing.assert_allclose(jmap.v_to_mujoco(q, v)[:3], world_v, atol=1e-12)
+
+
+def _hold_posture(mj_robot, pin_robot, jmap):
+    d = mj_robot.data()
+    jmap.q_to_mujoco(pin_robot.q_initial, d.qpos)
+    d.ctrl[mj_robot.actuator_of_joint] = d.qpos[mj_robot.qpos_adr]
+    mujoco.mj_forward(mj_robot.model, d)
+    return d
+
+
+def test_standing_in_the_walking_posture_for_10s(pin_robot, mj_robot) -> None:
+    jmap = JointMap(pin_robot.model, mj_robot)
+    m = mj_robot.model
+    d = _hold_posture(mj_robot, pin_robot, jmap)
+    z0 = d.qpos[2]
+    soles = set(mj_robot.sole_geoms)
+    other_contacts = 0
+    for _ in range(int(10.0 / m.opt.timestep)):
+        mujoco.mj_step(m, d)
+        for c in d.contact[: d.ncon]:
+            if not ({c.geom1, c.geom2} & soles):
+                other_contacts += 1
+    assert abs(d.qpos[2] - z0) < 0.02
+    assert other_contacts == 0
+
+
+def test_a_pedestrian_walking_into_the_robot_is_reported_when_they_overlap(
+        pin_robot, mj_robot) -> None:
+    jmap = JointMap(pin_robot.model, mj_robot)
+    m = mj_robot.model
+    d = _hold_posture(mj_robot, pin_robot, jmap)
+    ids, geom = mj_robot.pedestrian_mocap, mj_robot.pedestrian_geoms
+    start, speed = np.array([[1.5, 0.0]]), np.array([[-0.5, 0.0]])
+    first_contact = None
+    first_overlap = None
+    pushed = None
+    for i in range(int(3.0 / m.opt.timestep)):
+        t = i * m.opt.timestep
+        place(d, ids, start + t * speed)
+        mujoco.mj_step(m, d)
+        contacts = robot_contacts(m, d, mj_robot.robot_geoms, geom)
+        if first_contact is None and contacts:
+            first_contact = t
+            pushed = d.qpos[0]
+        if first_overlap is None:
+            # Independent geometric check: distance between the capsule and robot geoms.
+            dist = min(mujoco.mj_geomDistance(m, d, int(geom[0]), g, 0.05, None)
+                       for g in np.flatnonzero(mj_robot.robot_geoms))
+            if dist < 0:
+                first_overlap = t
+    assert first_contact is not None and first_overlap is not None
+    assert abs(first_contact - first_overlap) <= m.opt.timestep + 1e-12
+    assert d.qpos[0] < pushed  # the pedestrian pushed the robot backwards
+    assert PEDESTRIAN.radius_m == 0.25

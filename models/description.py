@@ -30,6 +30,8 @@ class RobotDescription:
     sole_size_m: tuple[float, float]
     #: Links whose mesh collision geometry the sole boxes replace.
     foot_links: tuple[str, str]
+    #: Hip, knee and ankle joints of the left leg (leg length and reach).
+    left_leg_joints: tuple[str, str, str]
     #: Joint-name prefixes per actuator group, and position-servo gains [N m / rad].
     actuator_groups: tuple[tuple[str, tuple[str, ...], float], ...]
     #: Robot's walking CoM height above the soles [m] (see ``models.profile``).
@@ -49,6 +51,7 @@ TALOS = RobotDescription(
     torso="torso_2_link",
     sole_size_m=(0.21, 0.13),
     foot_links=("leg_left_6_link", "leg_right_6_link"),
+    left_leg_joints=("leg_left_1_joint", "leg_left_4_joint", "leg_left_5_joint"),
     actuator_groups=(
         ("legs", ("leg_",), 1.0e4),
         ("torso", ("torso_",), 1.0e4),

@@ -8,6 +8,7 @@ table of PROTOCOL section 11.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 GRAVITY_MPS2 = 9.81
@@ -186,14 +187,26 @@ class MpcSettings:
 
 PAPER = RobotProfile()
 
-PROFILES: dict[str, RobotProfile] = {"paper": PAPER}
+
+def _talos() -> RobotProfile:
+    from models.profile import talos_profile  # derived from the humanoid model, on demand
+
+    return talos_profile()
+
+
+#: Profiles by name: a profile, or a function that derives it (computed once, on first use).
+PROFILES: dict[str, RobotProfile | Callable[[], RobotProfile]] = {"paper": PAPER,
+                                                                  "talos": _talos}
 
 
 def profile(name: str) -> RobotProfile:
     """The robot profile called ``name``; a ``ValueError`` lists the known ones."""
     try:
-        return PROFILES[name]
+        entry = PROFILES[name]
     except KeyError:
         raise ValueError(
             f"profile: expected one of {sorted(PROFILES)}, received {name!r}"
         ) from None
+    if callable(entry):
+        entry = PROFILES[name] = entry()
+    return entry

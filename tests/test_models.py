@@ -133,3 +133,40 @@ def test_a_pedestrian_walking_into_the_robot_is_reported_when_they_overlap(
     assert abs(first_contact - first_overlap) <= m.opt.timestep + 1e-12
     assert d.qpos[0] < pushed  # the pedestrian pushed the robot backwards
     assert PEDESTRIAN.radius_m == 0.25
+
+
+def test_walking_posture_and_the_derived_profile(pin_robot) -> None:
+    from models.posture import walking_posture
+    from models.profile import talos_profile
+    from planner import profile
+
+    prof = talos_profile()
+    assert profile("talos") is prof
+    q = walking_posture(pin_robot, prof.com_height_m)
+    data = pin_robot.data()
+    pin.framesForwardKinematics(pin_robot.model, data, q)
+    com = pin.centerOfMass(pin_robot.model, data, q)
+    assert com[2] == pytest.approx(0.87, abs=1e-9)
+    for fid in (pin_robot.left_sole, pin_robot.right_sole):
+        assert abs(data.oMf[fid].translation[2]) < 1e-9  # soles flat on the floor
+        np.testing.assert_allclose(data.oMf[fid].rotation, np.eye(3), atol=1e-8)
+    knee = q[pin_robot.model.joints[pin_robot.model.getJointId("leg_left_4_joint")].idx_q]
+    assert 0.8 < knee < 1.1  # bent, no deep crouch
+    assert prof.foot_length_m < TALOS.sole_size_m[0] and prof.foot_width_m < TALOS.sole_size_m[1]
+    stance = abs(data.oMf[pin_robot.left_sole].translation[1]
+                 - data.oMf[pin_robot.right_sole].translation[1])
+    assert prof.min_step_width_m == pytest.approx(stance, abs=1e-3)
+    assert prof.step_region.forward_m >= 0.40  # 0.5 m/s with 0.8 s steps
+    assert 0.2 < prof.leg_stride_m[0] < 0.35
+
+
+def test_the_talos_profile_walks_at_the_reference_speed() -> None:
+    from conftest import walk
+
+    from planner import WalkingMpc, profile
+
+    mpc = WalkingMpc(profile("talos"))
+    states, _, _, _ = walk(mpc, 120, period=1)
+    com = states[:, :, 0]
+    v = (com[120, 0] - com[56, 0]) / 6.4
+    assert v == pytest.approx(0.5, rel=0.05)

@@ -1,0 +1,62 @@
+"""The planner profile of a humanoid, derived from its model (the "talos" profile).
+
+- CoM height ``h``: the description's walking height (0.87 m for Talos: knees at ~0.91 rad,
+  bent without a deep crouch, as the 0.40 m steps of the study need), realised by
+  ``models.posture.walking_posture``.
+- Foot rectangle for the CoP: the sole boxes less a 2 cm margin along x and 1 cm along y on
+  each side, so the planned CoP keeps away from the edges the measured ZMP reaches anyway.
+- Leg stride (CoM reach, constraint (6)): along x, the horizontal hip-to-ankle distance that
+  keeps the leg at 97 % of its length at the walking hip height,
+  ``sqrt((0.97 L)^2 - (z_hip - z_ankle)^2)``; along y, the hip's lateral offset plus half of it.
+- Minimal feet gap: the gap between the soles' inner edges standing in half-sitting.
+- Step region: up to twice the stride forward and backward (the box (6) allows), and laterally
+  up to the standing width plus the x stride.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pinocchio as pin
+
+from models.description import TALOS, RobotDescription
+from models.pinocchio_model import load
+from models.posture import walking_posture
+from planner.params import RobotProfile, StepRegion
+
+SOLE_MARGIN_M = (0.02, 0.01)
+STRETCH = 0.97
+
+
+@functools.cache
+def derived_profile(desc: RobotDescription = TALOS) -> RobotProfile:
+    robot = load(desc)
+    model = robot.model
+    q = walking_posture(robot, desc.walking_com_height_m)
+    data = robot.data()
+    pin.framesForwardKinematics(model, data, q)
+    hip, knee, ankle = (data.oMi[model.getJointId(name)].translation
+                        for name in desc.left_leg_joints)
+    leg = np.linalg.norm(hip - knee) + np.linalg.norm(knee - ankle)
+    stride_x = float(np.sqrt((STRETCH * leg) ** 2 - (hip[2] - ankle[2]) ** 2))
+    base_y = data.oMi[1].translation[1]
+    hip_offset = abs(hip[1] - base_y)
+    stride_y = float(1.5 * hip_offset)
+    left = data.oMf[robot.left_sole].translation
+    right = data.oMf[robot.right_sole].translation
+    stance = float(abs(left[1] - right[1]))
+    foot_l = desc.sole_size_m[0] - 2 * SOLE_MARGIN_M[0]
+    foot_w = desc.sole_size_m[1] - 2 * SOLE_MARGIN_M[1]
+    gap = stance - desc.sole_size_m[1]
+    region = StepRegion(forward_m=round(2 * stride_x, 3), backward_m=round(2 * stride_x, 3),
+                        min_gap_m=round(gap + (desc.sole_size_m[1] - foot_w), 3),
+                        max_width_m=round(stance + stride_x, 3))
+    return RobotProfile(name=desc.name, com_height_m=desc.walking_com_height_m,
+                        foot_length_m=round(foot_l, 3), foot_width_m=round(foot_w, 3),
+                        leg_stride_m=(round(stride_x, 3), round(stride_y, 3)),
+                        step_region=region)
+
+
+def talos_profile() -> RobotProfile:
+    return derived_profile(TALOS)

@@ -1,8 +1,8 @@
 """The walking posture: the SRDF's half-sitting with the CoM lowered to the walking height.
 
 Solved by Gauss-Newton on Pinocchio's kinematics: both soles flat on the floor where
-half-sitting puts them, the base stays upright, the CoM goes to ``com_height_m`` above the
-midpoint of the soles; the least-norm step keeps the posture close to half-sitting.
+half-sitting puts them, the base stays upright, the CoM goes to ``com_height_m`` right above the
+midpoint of the soles (where the reduced model starts); the least-norm step keeps the posture close to half-sitting.
 """
 
 from __future__ import annotations
@@ -22,8 +22,7 @@ def walking_posture(robot: PinocchioRobot, com_height_m: float, iterations: int 
     world_from_left = pin.SE3(np.eye(3), data.oMf[robot.left_sole].translation * [1, 1, 0])
     world_from_right = pin.SE3(np.eye(3), data.oMf[robot.right_sole].translation * [1, 1, 0])
     mid = 0.5 * (world_from_left.translation + world_from_right.translation)
-    com_target = np.array([mid[0], mid[1], mid[2] + com_height_m])
-    com_target[:2] = pin.centerOfMass(model, data, q)[:2]  # keep the half-sitting CoM in x, y
+    com_target = np.array([mid[0], mid[1], mid[2] + com_height_m])  # above the soles' middle
     upright = np.eye(3)
     for _ in range(iterations):
         pin.computeJointJacobians(model, data, q)

@@ -21,7 +21,7 @@ import numpy as np
 
 from planner.gait import BOTH, GaitState
 from planner.mpc import Obstacles, WalkingMpc
-from planner.plan import Plan
+from planner.plan import Plan, SupportPhase
 
 
 @dataclass(frozen=True)
@@ -143,6 +143,13 @@ class Navigator:
             return np.asarray(self._initial.support_centre_m), self._initial.support_side
         i = min(self.executed, self.plan.n - 1)
         return self.plan.support_centre_m[i], int(self.plan.support_side[i])
+
+    def support_phase(self) -> SupportPhase:
+        """The support phase of the current sample (see ``Plan.support_phase``)."""
+        if self.plan is None:
+            g = self._initial
+            return SupportPhase(g.support_side, g.support_centre_m, 0.0, None, None)
+        return self.plan.support_phase(self.executed, self.mpc.settings)
 
     def advance(self) -> None:
         self.executed += 1

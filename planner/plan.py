@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.gait import GaitState, Kind, Schedule
+from planner.gait import BOTH, GaitState, Kind, Schedule
 from planner.lipm import capture_point, cop
 from planner.params import MpcSettings
 
@@ -22,6 +22,25 @@ class FootstepTiming:
     side: int  # 0 left, 1 right
     liftoff_s: float
     touchdown_s: float
+
+
+@dataclass(frozen=True)
+class SupportPhase:
+    """The support at one sample, as a whole-body controller needs it (times absolute [s]).
+
+    ``side`` is LEFT/RIGHT (single support on that foot, centred at ``centre_m``) or BOTH
+    (both feet down; ``centre_m`` the middle). The other foot lifts off at ``liftoff_s``
+    (the end of the double-support sample, or the start of the support when it began in
+    single support) and lands at ``touchdown_s`` on ``next_m``; ``next_m`` is None when the
+    plan places no next footstep (the robot ends captured on this support), and
+    ``touchdown_s`` then is the nominal end of the support.
+    """
+
+    side: int
+    centre_m: tuple[float, float]
+    liftoff_s: float
+    touchdown_s: float | None
+    next_m: tuple[float, float] | None
 
 
 @dataclass(frozen=True)
@@ -100,6 +119,29 @@ class Plan:
     def gait_at(self, executed: int, settings: MpcSettings) -> GaitState:
         """Gait state after ``executed`` samples of this plan."""
         return self.schedule.state_at(executed, self.footsteps_m, settings)
+
+    def support_phase(self, executed: int, settings: MpcSettings) -> SupportPhase:
+        """The support phase of sample ``executed`` of this plan (or past its end)."""
+        blocks, t0, dt = self.schedule.blocks, self.start_sample, self.sample_s
+        e = min(executed, self.n - 1)
+        index = max(i for i, b in enumerate(blocks) if b.start <= e)
+        block = blocks[index]
+        centre = tuple(self.support_centre_m[e])
+        if block.side == BOTH:
+            return SupportPhase(BOTH, centre, (t0 + e) * dt, None, None)
+        # Every walking support lasts one step cycle and its last 7 samples are single
+        # support; the plan's first block may have started before the plan did.
+        end = self.schedule.state.samples_left if index == 0 else block.start + block.length
+        touchdown = t0 + end
+        liftoff = touchdown - (settings.step_samples - 1)
+        next_m = None
+        if executed < self.n and index + 1 < len(blocks) and blocks[index + 1].start < self.n:
+            nxt = blocks[index + 1]
+            c = np.asarray(self.support_centre_m[nxt.start])
+            if nxt.kind is Kind.STAND:  # the final foot lands beside the last footstep
+                c = 2 * c - np.asarray(centre)
+            next_m = (float(c[0]), float(c[1]))
+        return SupportPhase(block.side, centre, liftoff * dt, touchdown * dt, next_m)
 
     def ends_standing(self) -> bool:
         return self.schedule.blocks[-1].kind is Kind.STAND

@@ -119,3 +119,48 @@ def bench_episode(repeats: int = 5) -> dict:
     print(f"Z=32 M=1: episode wall median {np.median(walls):.3f} s, re-plan median "
           f"{np.median(replans):.3f} ms, {np.median(rates):.0f} simulated s per wall s")
     return {"wall_s": float(np.median(walls)), "replan_ms": float(np.median(replans))}
+
+
+def bench_wbc(seconds: float = 10.0) -> dict:
+    """One IK tick split into kinematics, QP assembly and solve, over a kinematic walk."""
+    from models.description import TALOS
+    from models.pinocchio_model import load
+    from models.posture import walking_posture
+    from planner import Navigator, WalkingMpc
+    from planner import profile as get_profile
+    from wbc.tracker import WholeBodyTracker
+
+    print(f"machine: {machine()}")
+    prof = get_profile("talos")
+    robot = load(TALOS)
+    tracker = WholeBodyTracker(robot, prof, walking_posture(robot, prof.com_height_m))
+    mpc = WalkingMpc(prof)
+    nav = Navigator(mpc, 1)
+    x = np.zeros((2, 3))
+    q = tracker.q0.copy()
+    kin, asm, sol, tick = [], [], [], []
+    ticks = round(mpc.settings.sample_s / tracker.dt_s)
+    for k in range(round(seconds / mpc.settings.sample_s)):
+        if nav.is_replan_sample(k):
+            nav.replan(k, x, np.array([0.5, 0.0]), None)
+        u = nav.control(x)
+        phase = nav.support_phase()
+        for i in range(1, ticks + 1):
+            t = k * mpc.settings.sample_s + i * tracker.dt_s
+            start = time.perf_counter()
+            tracker.set_targets(t, tracker.com_reference(x, u, i * tracker.dt_s), phase)
+            q, _ = tracker.ik.step(q, t)
+            tick.append(time.perf_counter() - start)
+            times = tracker.ik.times
+            kin.append(times.kinematics_s)
+            asm.append(times.assembly_s)
+            sol.append(times.solve_s)
+        x = x @ mpc.lipm.A.T + np.outer(u, mpc.lipm.B)
+        nav.advance()
+    print(f"IK ticks of a {seconds:.0f} s walk (Talos, nv = {robot.model.nv}, 200 Hz):")
+    print(f"  kinematics     {_stats(kin)}")
+    print(f"  QP assembly    {_stats(asm)}")
+    print(f"  QP solve       {_stats(sol)}")
+    print(f"  whole tick     {_stats(tick)}  (targets + IK + integration)")
+    return {"tick_ms": float(np.median(tick) * 1e3), "kinematics_ms": float(np.median(kin) * 1e3),
+            "assembly_ms": float(np.median(asm) * 1e3), "solve_ms": float(np.median(sol) * 1e3)}

@@ -63,7 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--out", default=None, help="folder for Markdown, CSV and PNG files")
 
     bench = sub.add_parser("bench", help="performance figures")
-    bench.add_argument("what", choices=["planner", "episode"])
+    bench.add_argument("what", choices=["planner", "episode", "wbc"])
     bench.add_argument("--repeats", type=int, default=None)
     return parser
 
@@ -162,8 +162,10 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
     if args.what == "planner":
         bench.bench_planner(args.repeats or 200)
-    else:
+    elif args.what == "episode":
         bench.bench_episode(args.repeats or 5)
+    else:
+        bench.bench_wbc()
     return 0
 
 

@@ -1,0 +1,84 @@
+"""Swing-foot trajectories between two footsteps.
+
+Horizontally a quintic from the lift-off state to the touch-down position, with zero velocity
+and acceleration at touch-down; vertically a bump ``z = h 64 s^3 (1 - s)^3`` of the phase
+``s = (t - t_liftoff) / (t_touchdown - t_liftoff)``, with zero velocity and acceleration at
+both ends and its apex ``h`` at mid-swing. ``APEX_M = 5.5 cm``: the bump is above 2.3 cm for
+the middle half of the swing. When a re-plan moves the target mid-swing, the horizontal
+quintic restarts from the foot's current position, velocity and acceleration (C2 hand-over);
+the vertical bump depends on time only, so it does not jump.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+APEX_M = 0.055
+
+
+def _quintic(p0, v0, a0, p1, duration):
+    """Coefficients ``(6, 2)`` of the quintic from (p0, v0, a0) to (p1, 0, 0)."""
+    d = duration
+    c0, c1, c2 = p0, v0, a0 / 2
+    dp = p1 - (c0 + c1 * d + c2 * d * d)
+    dv = -(c1 + 2 * c2 * d)
+    da = -(2 * c2)
+    m = np.array([[d**3, d**4, d**5], [3 * d**2, 4 * d**3, 5 * d**4],
+                  [6 * d, 12 * d**2, 20 * d**3]])
+    c345 = np.linalg.solve(m, np.vstack((dp, dv, da)))
+    return np.vstack((c0, c1, c2, c345))
+
+
+@dataclass
+class SwingTrajectory:
+    """A foot in the air from ``liftoff_s`` to ``touchdown_s``, ``start_m`` -> ``target_m``."""
+
+    liftoff_s: float
+    touchdown_s: float
+    start_m: np.ndarray
+    target_m: np.ndarray
+    apex_m: float = APEX_M
+
+    def __post_init__(self) -> None:
+        if not self.touchdown_s > self.liftoff_s:
+            raise ValueError(f"swing: touch-down {self.touchdown_s} s not after lift-off "
+                             f"{self.liftoff_s} s")
+        self.start_m = np.asarray(self.start_m, float)
+        self.target_m = np.asarray(self.target_m, float)
+        self._t0 = self.liftoff_s
+        self._coef = _quintic(self.start_m, np.zeros(2), np.zeros(2), self.target_m,
+                              self.touchdown_s - self.liftoff_s)
+
+    def retarget(self, t_s: float, target_m: np.ndarray) -> None:
+        """Move the touch-down point, keeping position, velocity and acceleration at ``t_s``."""
+        target_m = np.asarray(target_m, float)
+        if np.array_equal(target_m, self.target_m):
+            return
+        if t_s >= self.touchdown_s - 1e-9:
+            self.target_m = target_m
+            return
+        p, v, a = self._horizontal(t_s)
+        self._t0 = t_s
+        self._coef = _quintic(p, v, a, target_m, self.touchdown_s - t_s)
+        self.target_m = target_m
+
+    def _horizontal(self, t_s: float):
+        tau = min(max(t_s, self._t0), self.touchdown_s) - self._t0
+        c = self._coef
+        powers = tau ** np.arange(6)
+        p = powers @ c
+        v = (np.arange(1, 6) * tau ** np.arange(5)) @ c[1:]
+        a = (np.array([2, 6, 12, 20]) * tau ** np.arange(4)) @ c[2:]
+        return p, v, a
+
+    def position(self, t_s: float) -> np.ndarray:
+        """Foot position ``(3,)`` at ``t_s`` [m]; at rest on the floor outside the swing."""
+        if t_s >= self.touchdown_s:
+            return np.array([*self.target_m, 0.0])
+        if t_s <= self.liftoff_s:
+            return np.array([*self.start_m, 0.0])
+        p, _, _ = self._horizontal(t_s)
+        s = (t_s - self.liftoff_s) / (self.touchdown_s - self.liftoff_s)
+        return np.array([p[0], p[1], self.apex_m * 64 * s**3 * (1 - s) ** 3])

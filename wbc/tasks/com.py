@@ -1,0 +1,26 @@
+"""CoM task: the centre of mass follows the plan, ``c_ref (3,)`` [m]."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from wbc.tasks.base import Task
+
+
+class ComTask(Task):
+    name = "com"
+    dim = 3
+
+    def __init__(self, weight: float, gain: float = 1.0) -> None:
+        super().__init__(weight, gain)
+        self.target_m = np.zeros(3)
+
+    def set_target(self, position_m: np.ndarray) -> None:
+        self.target_m[:] = position_m
+
+    def jacobian(self, model, data, q):
+        return pin.jacobianCenterOfMass(model, data, q, False)
+
+    def error(self, model, data, q):
+        return self.target_m - data.com[0]

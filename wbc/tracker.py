@@ -1,0 +1,141 @@
+"""From reduced-model plans to whole-body targets at the IK rate.
+
+Between two MPC samples the plan's CoM is the exact LIPM solution from the sample's state and
+CoP velocity (``x(t_k + tau) = A(tau) x_k + B(tau) u_k``), evaluated at each tick, not
+interpolated linearly; its height is the profile's CoM height. The feet follow the plan's
+support phases: the stance foot stays on its footstep, the other one swings from where it
+lifted off to the plan's next footstep (``wbc.swing``), retargeted without a jump when a new
+plan moves that footstep, and set down beside the stance foot when the plan places no next
+footstep (the robot ends captured there). Feet stay parallel to the walking direction.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from models.pinocchio_model import PinocchioRobot
+from planner.gait import BOTH, LEFT, RIGHT
+from planner.lipm import transition
+from planner.params import RobotProfile
+from planner.plan import SupportPhase
+from wbc.ik import DifferentialIk, IkError, IkSettings
+from wbc.swing import SwingTrajectory
+
+
+@dataclass
+class FootTargets:
+    """World positions ``(3,)`` of both soles [m] and whether each is in contact."""
+
+    left_m: np.ndarray
+    right_m: np.ndarray
+    left_contact: bool
+    right_contact: bool
+
+
+class FootScheduler:
+    """Where each sole should be, tick by tick, from the support phases of the plan."""
+
+    def __init__(self, left_m: np.ndarray, right_m: np.ndarray, stance_width_m: float) -> None:
+        self.contact = {LEFT: np.asarray(left_m, float)[:2].copy(),
+                        RIGHT: np.asarray(right_m, float)[:2].copy()}
+        self.stance_width_m = stance_width_m
+        self.swing: SwingTrajectory | None = None
+        self._swing_key: tuple | None = None
+
+    def targets(self, t_s: float, phase: SupportPhase) -> FootTargets:
+        if phase.side == BOTH:
+            self.swing = None
+            return FootTargets(np.array([*self.contact[LEFT], 0.0]),
+                               np.array([*self.contact[RIGHT], 0.0]), True, True)
+        stance, other = phase.side, RIGHT if phase.side == LEFT else LEFT
+        self.contact[stance] = np.asarray(phase.centre_m, float)
+        sign = 1.0 if other == LEFT else -1.0
+        target = (np.asarray(phase.next_m, float) if phase.next_m is not None else
+                  self.contact[stance] + np.array([0.0, sign * self.stance_width_m]))
+        touchdown = phase.touchdown_s
+        positions = {stance: np.array([*self.contact[stance], 0.0])}
+        in_contact = {stance: True, other: True}
+        if t_s <= phase.liftoff_s or touchdown is None:
+            positions[other] = np.array([*self.contact[other], 0.0])
+        else:
+            key = (other, phase.liftoff_s)
+            if self._swing_key != key:
+                self.swing = SwingTrajectory(phase.liftoff_s, touchdown, self.contact[other],
+                                             target)
+                self._swing_key = key
+            else:
+                self.swing.retarget(t_s, target)
+            positions[other] = self.swing.position(t_s)
+            if t_s >= touchdown - 1e-9:
+                self.contact[other] = target.copy()
+            else:
+                in_contact[other] = False
+        return FootTargets(positions[LEFT], positions[RIGHT], in_contact[LEFT],
+                           in_contact[RIGHT])
+
+
+class WholeBodyTracker:
+    """The IK tracking a reduced-model plan on the humanoid (kinematic or physics mode).
+
+    ``q0`` is the walking posture placed so that the soles' midpoint is the reduced model's
+    origin and the CoM stands above it at the profile's height.
+    """
+
+    def __init__(self, robot: PinocchioRobot, profile: RobotProfile, q_walk: np.ndarray,
+                 settings: IkSettings | None = None) -> None:
+        self.robot = robot
+        self.profile = profile
+        self.ik = DifferentialIk(robot, q_walk, settings)
+        self.dt_s = self.ik.settings.dt_s
+        data = robot.data()
+        pin.framesForwardKinematics(robot.model, data, q_walk)
+        mid = 0.5 * (data.oMf[robot.left_sole].translation
+                     + data.oMf[robot.right_sole].translation)
+        self.q0 = q_walk.copy()
+        self.q0[:2] -= mid[:2]
+        pin.framesForwardKinematics(robot.model, data, self.q0)
+        self.feet = FootScheduler(data.oMf[robot.left_sole].translation,
+                                  data.oMf[robot.right_sole].translation,
+                                  profile.stance_width_m)
+        self._hip_reach = self._leg_length(data)
+        self.omega = profile.omega
+        self._transitions: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+
+    def _leg_length(self, data: pin.Data) -> float:
+        model = self.robot.model
+        hip, knee, ankle = (data.oMi[model.getJointId(n)].translation
+                            for n in self.robot.desc.left_leg_joints)
+        sole = data.oMf[self.robot.left_sole].translation
+        return float(np.linalg.norm(hip - knee) + np.linalg.norm(knee - ankle)
+                     + np.linalg.norm(ankle - sole))
+
+    def com_reference(self, x: np.ndarray, u: np.ndarray, tau_s: float) -> np.ndarray:
+        """CoM ``(3,)`` at ``tau_s`` into the sample that starts at ``x (2, 3)`` with ``u``."""
+        ab = self._transitions.get(tau_s)
+        if ab is None:  # the same few tick offsets come back every sample
+            ab = self._transitions[tau_s] = transition(self.omega, tau_s)
+        a, b = ab
+        c = a[0] @ x.T + b[0] * u
+        return np.array([c[0], c[1], self.profile.com_height_m])
+
+    def set_targets(self, t_s: float, com_m: np.ndarray, phase: SupportPhase) -> FootTargets:
+        """Targets of the tick that ends at ``t_s``; checks them before the IK sees them."""
+        if not np.all(np.isfinite(com_m)):
+            raise IkError(f"com task: plan CoM is not finite at t = {t_s:.3f} s", "com")
+        feet = self.feet.targets(t_s, phase)
+        self.ik.com.set_target(com_m)
+        for task, pos in ((self.ik.left, feet.left_m), (self.ik.right, feet.right_m)):
+            if not np.all(np.isfinite(pos)):
+                raise IkError(f"{task.name} task: footstep is not finite at t = {t_s:.3f} s",
+                              task.name)
+            reach = np.linalg.norm(pos - com_m)
+            if reach > self._hip_reach + 0.15:
+                raise IkError(
+                    f"{task.name} task: footstep ({pos[0]:.3f}, {pos[1]:.3f}) m is out of "
+                    f"reach at t = {t_s:.3f} s ({reach:.2f} m from the CoM, leg "
+                    f"{self._hip_reach:.2f} m)", task.name)
+            task.set_target(pin.SE3(np.eye(3), pos))
+        return feet

@@ -1,8 +1,9 @@
 """The walking posture: the SRDF's half-sitting with the CoM lowered to the walking height.
 
 Solved by Gauss-Newton on Pinocchio's kinematics: both soles flat on the floor where
-half-sitting puts them, the base stays upright, the CoM goes to ``com_height_m`` right above the
-midpoint of the soles (where the reduced model starts); the least-norm step keeps the posture close to half-sitting.
+half-sitting puts them, the base stays upright, the CoM goes to ``com_height_m`` right above
+the midpoint of the soles (where the reduced model starts); the least-norm step keeps the
+posture close to half-sitting.
 """
 
 from __future__ import annotations

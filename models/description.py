@@ -53,8 +53,8 @@ TALOS = RobotDescription(
     foot_links=("leg_left_6_link", "leg_right_6_link"),
     left_leg_joints=("leg_left_1_joint", "leg_left_4_joint", "leg_left_5_joint"),
     actuator_groups=(
-        ("legs", ("leg_",), 1.0e4),
-        ("torso", ("torso_",), 1.0e4),
+        ("legs", ("leg_",), 3.0e4),
+        ("torso", ("torso_",), 3.0e4),
         ("arms", ("arm_",), 500.0),
         ("head", ("head_",), 100.0),
         ("grippers", ("gripper_",), 50.0),

@@ -9,8 +9,11 @@
   keeps the leg at 97 % of its length at the walking hip height,
   ``sqrt((0.97 L)^2 - (z_hip - z_ankle)^2)``; along y, the hip's lateral offset plus half of it.
 - Minimal feet gap: the gap between the soles' inner edges standing in half-sitting.
-- Step region: up to twice the stride forward and backward (the box (6) allows), and laterally
-  up to the standing width plus the x stride.
+- Step region: forward up to twice the stride (the box (6) allows; 0.40 m steps need it);
+  backward and sideways only up to one stride and half a stride beyond the standing width:
+  walking backwards with 0.5 m steps, which the "paper" box permits, makes Talos fall in
+  MuJoCo (measured: a Z = 16 crowd episode in which the plan retreated at 0.5 m/s with
+  0.48 m backward steps fell after 16 s).
 """
 
 from __future__ import annotations
@@ -49,9 +52,9 @@ def derived_profile(desc: RobotDescription = TALOS) -> RobotProfile:
     foot_l = desc.sole_size_m[0] - 2 * SOLE_MARGIN_M[0]
     foot_w = desc.sole_size_m[1] - 2 * SOLE_MARGIN_M[1]
     gap = stance - desc.sole_size_m[1]
-    region = StepRegion(forward_m=round(2 * stride_x, 3), backward_m=round(2 * stride_x, 3),
+    region = StepRegion(forward_m=round(2 * stride_x, 3), backward_m=round(stride_x, 3),
                         min_gap_m=round(gap + (desc.sole_size_m[1] - foot_w), 3),
-                        max_width_m=round(stance + stride_x, 3))
+                        max_width_m=round(stance + stride_x / 2, 3))
     return RobotProfile(name=desc.name, com_height_m=desc.walking_com_height_m,
                         foot_length_m=round(foot_l, 3), foot_width_m=round(foot_w, 3),
                         leg_stride_m=(round(stride_x, 3), round(stride_y, 3)),

@@ -164,3 +164,25 @@ def bench_wbc(seconds: float = 10.0) -> dict:
     print(f"  whole tick     {_stats(tick)}  (targets + IK + integration)")
     return {"tick_ms": float(np.median(tick) * 1e3), "kinematics_ms": float(np.median(kin) * 1e3),
             "assembly_ms": float(np.median(asm) * 1e3), "solve_ms": float(np.median(sol) * 1e3)}
+
+
+def bench_fullbody(seconds: float = 10.0) -> dict:
+    """Real-time factor of a crowd-free full-body walk, split into physics, IK and the rest."""
+    from planner import profile as get_profile
+    from sims.fullbody import PhysicsBody
+
+    print(f"machine: {machine()}")
+    prof = get_profile("talos")
+    config = EpisodeConfig(M=4, Z=0, profile="talos", duration=seconds)
+    r = run_episode(config, body=lambda crowd: PhysicsBody(prof, crowd, 0.1))
+    s = r.summary
+    wall = s["wall_s"]
+    planning = sum(rec.wall_s for rec in r.replans)
+    rest = wall - s["physics_s"] - s["ik_s"] - planning
+    print(f"{seconds:.0f} s crowd-free walk on Talos (1 ms physics, 200 Hz IK), fell: {s['fell']}")
+    print(f"  wall {wall:.2f} s: physics {s['physics_s']:.2f} s, IK {s['ik_s']:.2f} s, "
+          f"planning {planning:.3f} s, checks and logging {rest:.2f} s")
+    print(f"  real-time factor {s['realtime_factor']:.2f} (physics alone "
+          f"{seconds / s['physics_s']:.1f})")
+    return {"realtime_factor": s["realtime_factor"], "physics_s": s["physics_s"],
+            "ik_s": s["ik_s"], "planning_s": planning, "wall_s": wall}

@@ -39,6 +39,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     ep = sub.add_parser("episode", help="one episode (reduced model)")
     _episode_args(ep)
+    ep.add_argument("--stop-at", type=float, default=None, help="stop walking at this time [s]")
+    ep.add_argument("--fullbody", action="store_true",
+                    help="walk the plans with Talos in MuJoCo (default profile: talos)")
+    ep.add_argument("--no-stabilizer", action="store_true",
+                    help="full body: no DCM feedback, the plan alone")
     ep.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     ep.add_argument("--trace", metavar="PATH.npz", help="write the per-sample trace")
 
@@ -63,7 +68,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--out", default=None, help="folder for Markdown, CSV and PNG files")
 
     bench = sub.add_parser("bench", help="performance figures")
-    bench.add_argument("what", choices=["planner", "episode", "wbc"])
+    bench.add_argument("what", choices=["planner", "episode", "wbc", "fullbody"])
     bench.add_argument("--repeats", type=int, default=None)
     return parser
 
@@ -129,14 +134,22 @@ def _cmd_episode(args: argparse.Namespace) -> int:
     from sims.files import check_writable, write_npz
 
     try:
+        if args.no_stabilizer and not args.fullbody:
+            raise ValueError("--no-stabilizer: expected together with --fullbody")
+        default_profile = "talos" if args.fullbody else "paper"
         config = EpisodeConfig(M=args.M, Z=args.Z, seed=args.seed, pos_unc=args.pos_unc,
                                vel_unc=args.vel_unc, duration=args.duration, phase=args.phase,
-                               profile=args.profile or "paper")
+                               profile=args.profile or default_profile, stop_at=args.stop_at)
         if args.trace:
             check_writable(args.trace, "--trace")
     except ValueError as e:
         raise BadInput(f"crowdwalk episode: {_as_option(str(e))}") from None
-    result = run_episode(config)
+    body = None
+    if args.fullbody:
+        from sims.fullbody import full_body
+
+        body = full_body(config, stabilizer=not args.no_stabilizer)
+    result = run_episode(config, body=body)
     if args.trace:
         write_npz(args.trace, result.trace)
     if args.json:
@@ -152,7 +165,7 @@ def _as_option(message: str) -> str:
     head, _, rest = message.partition(":")
     head = head.replace("_", "-")
     if head in {"M", "Z", "seed", "pos-unc", "vel-unc", "duration", "phase", "profile",
-                "crowds", "preset"}:
+                "crowds", "preset", "stop-at"}:
         return f"--{head}:{rest}"
     return message
 
@@ -164,8 +177,10 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         bench.bench_planner(args.repeats or 200)
     elif args.what == "episode":
         bench.bench_episode(args.repeats or 5)
-    else:
+    elif args.what == "wbc":
         bench.bench_wbc()
+    else:
+        bench.bench_fullbody()
     return 0
 
 

@@ -58,6 +58,8 @@ class EpisodeConfig:
     duration: float = 20.0
     phase: int = 0
     profile: str = "paper"
+    #: Ask the robot to stop (reference 0, final double support) from this time on [s].
+    stop_at: float | None = None
     settings: MpcSettings = field(default_factory=MpcSettings)
     crowd: CrowdSettings = field(default_factory=CrowdSettings)
 
@@ -80,6 +82,8 @@ class EpisodeConfig:
             raise ValueError(
                 f"phase: expected an integer in [0, {steps - 1}], received {self.phase!r}"
             )
+        if self.stop_at is not None and not self.stop_at >= 0:
+            raise ValueError(f"stop-at: expected >= 0 s, received {self.stop_at!r}")
         planner.profile(self.profile)  # raises for an unknown profile
 
     def to_json(self) -> str:
@@ -136,12 +140,15 @@ def scenario_crowd(config: EpisodeConfig) -> Crowd:
 
 def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
                 backend: QpBackend | None = None,
-                observer: EpisodeObserver | None = None) -> EpisodeResult:
+                observer: EpisodeObserver | None = None, body=None) -> EpisodeResult:
     """Simulate one reduced-model episode.
 
     ``crowd`` overrides the seeded crowd (constructed scenarios); ``backend`` the QP solver
     named by the settings (benchmarks wrap it to record or time problems); ``observer`` sees
-    every re-plan (tests check plans against what the robot perceived; recordings log them).
+    every re-plan (tests check plans against what the robot perceived; recordings log them);
+    ``body`` walks the plans in physics (``sims.fullbody.PhysicsBody``, built for the crowd
+    by ``make_body(crowd)``): the episode then goes on after the reduced model's first
+    collision (the body's own verdict decides) and ends when the body falls or diverges.
     """
     wall_start = time.perf_counter()
     settings = config.settings
@@ -167,17 +174,22 @@ def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
     support_side = np.zeros(n_samples, dtype=np.int8)
     replanned = np.zeros(n_samples, dtype=bool)
     in_fallback = np.zeros(n_samples, dtype=bool)
+    if callable(body):
+        body = body(crowd)
+    reduced_collision = None
     velocities = crowd.velocities_mps
     reach_in_sample = np.linalg.norm(velocities, axis=1) * dt  # how far each person walks [m]
     x = np.zeros((2, 3))
     records = []
     min_distance = np.inf
-    collision = None
     fallback = False
     rows = n_samples
     for k in range(n_samples):
         t = k * dt
         people = crowd.positions_m + t * velocities
+        if config.stop_at is not None and t >= config.stop_at - 1e-9 and not nav.stop_requested:
+            nav.request_stop()
+            reference = np.zeros(2)
         if nav.is_replan_sample(k):
             obstacles = None
             if z:
@@ -194,7 +206,12 @@ def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
         states[k] = x
         support[k], support_side[k] = nav.support()
         in_fallback[k] = fallback
-        if z:
+        if body is not None:
+            at_rest = nav.plan is None or nav.executed >= nav.plan.n
+            if body.advance(t, x, u, nav.support_phase(), at_rest):
+                rows = k + 1
+                break
+        if z and reduced_collision is None:
             rel = people - x[:, 0]
             d0 = np.sqrt(rel[:, 0] ** 2 + rel[:, 1] ** 2)
             com_sub = sub.com(x, u)  # (S, 2)
@@ -209,10 +226,11 @@ def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
                 d = np.sqrt(diff[..., 0] ** 2 + diff[..., 1] ** 2)  # (S, Z)
                 min_distance = min(min_distance, d0_min, float(d.min()))
                 if min_distance < sigma0:
-                    collision = _locate_collision(x, u, t, people, velocities, sigma0, omega,
-                                                  sub, d0)
-                    rows = k + 1
-                    break
+                    reduced_collision = _locate_collision(x, u, t, people, velocities, sigma0,
+                                                          omega, sub, d0)
+                    if body is None:
+                        rows = k + 1
+                        break
         x = x @ a_t + np.outer(u, b)
         nav.advance()
 
@@ -235,6 +253,7 @@ def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
         "fallback": in_fallback[:rows],
     }
     trace = {**tr, "config": np.array(config.to_json())}
+    collision = reduced_collision
     replan_ms = np.array([r.wall_s for r in records]) * 1e3
     newton = [r.newton_iterations for r in records if not r.infeasible]
     summary = {
@@ -259,6 +278,13 @@ def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
     }
     if collision is not None:
         summary["collision_person"] = collision["person"]
+    if body is not None:
+        summary["reduced"] = {k: summary[k] for k in ("collided", "collision_time",
+                                                     "at_rest_at_collision", "min_distance")}
+        wall = time.perf_counter() - wall_start
+        summary.update(body.summary(rows * dt, wall))
+        summary["wall_s"] = wall
+        trace.update(body.trace(rows))
     return EpisodeResult(summary, trace, records)
 
 

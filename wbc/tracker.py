@@ -11,6 +11,7 @@ footstep (the robot ends captured there). Feet stay parallel to the walking dire
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -103,6 +104,7 @@ class WholeBodyTracker:
         self._hip_reach = self._leg_length(data)
         self.omega = profile.omega
         self._transitions: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        self._upright = np.eye(3)  # feet parallel to the walking direction
 
     def _leg_length(self, data: pin.Data) -> float:
         model = self.robot.model
@@ -121,21 +123,28 @@ class WholeBodyTracker:
         c = a[0] @ x.T + b[0] * u
         return np.array([c[0], c[1], self.profile.com_height_m])
 
-    def set_targets(self, t_s: float, com_m: np.ndarray, phase: SupportPhase) -> FootTargets:
-        """Targets of the tick that ends at ``t_s``; checks them before the IK sees them."""
+    def set_targets(self, t_s: float, com_m: np.ndarray, phase: SupportPhase,
+                    plan_com_m: np.ndarray | None = None) -> FootTargets:
+        """Targets of the tick that ends at ``t_s``; checks them before the IK sees them.
+
+        ``plan_com_m`` (x, y) is the plan's CoM when ``com_m`` is a corrected target (the
+        stabiliser's); footsteps are checked for reach against the plan.
+        """
         if not np.all(np.isfinite(com_m)):
             raise IkError(f"com task: plan CoM is not finite at t = {t_s:.3f} s", "com")
         feet = self.feet.targets(t_s, phase)
         self.ik.com.set_target(com_m)
         for task, pos in ((self.ik.left, feet.left_m), (self.ik.right, feet.right_m)):
-            if not np.all(np.isfinite(pos)):
+            if not np.isfinite(pos).all():
                 raise IkError(f"{task.name} task: footstep is not finite at t = {t_s:.3f} s",
                               task.name)
-            reach = np.linalg.norm(pos - com_m)
+            ref = com_m if plan_com_m is None else plan_com_m
+            dx, dy, dz = pos[0] - ref[0], pos[1] - ref[1], pos[2] - com_m[2]
+            reach = math.sqrt(dx * dx + dy * dy + dz * dz)
             if reach > self._hip_reach + 0.15:
                 raise IkError(
                     f"{task.name} task: footstep ({pos[0]:.3f}, {pos[1]:.3f}) m is out of "
                     f"reach at t = {t_s:.3f} s ({reach:.2f} m from the CoM, leg "
                     f"{self._hip_reach:.2f} m)", task.name)
-            task.set_target(pin.SE3(np.eye(3), pos))
+            task.set_target(pin.SE3(self._upright, pos))
         return feet

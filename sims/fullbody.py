@@ -1,0 +1,355 @@
+"""Full-body episodes: the reduced-model plans walked by Talos in MuJoCo, headless.
+
+Per MPC sample (0.1 s) the whole-body IK runs 20 ticks of 5 ms on its own Pinocchio model
+(kinematic integration); each tick's joint configuration is sent to MuJoCo's position servos
+for 5 physics steps of 1 ms, and the pedestrians (mocap capsules) are moved to their true
+positions. The MPC re-plans on the reduced model exactly as in a reduced episode, so the
+episode also carries the reduced model's verdict of the same plans.
+
+Stabiliser (``--no-stabilizer`` turns it off): divergent-component-of-motion feedback on the
+IK's CoM target, ``c_cmd = c_ref + k (xi_ref - xi_measured)`` on x and y, with the measured
+CoM and CoM velocity of MuJoCo and ``k = dcm_gain = 0.5``: when the body lags behind the plan
+its CoM target moves further ahead, which moves the ZMP back under the plan's CoP.
+
+At rest (the plan over, both feet down) the body's CoM reference moves from the plan's
+captured CoM, which sits on an edge of one foot, to the middle of both feet; the CoM tracking
+error is measured against this body reference (the plan itself while walking).
+
+Verdict: fell when the base drops below ``fall_height_m`` (0.55 m; walking: ~1.0 m), the
+torso tilts more than 30 degrees, or a robot geom other than the soles touches the floor;
+diverged when the state is not finite or explodes (|qvel| > 1e3) — either ends the episode.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from models.description import TALOS, RobotDescription
+from models.mapping import JointMap
+from models.mujoco_model import MujocoRobot, PhysicsSettings, build
+from models.pedestrians import place, robot_contacts
+from models.pinocchio_model import load
+from models.posture import walking_posture
+from planner.lipm import transition
+from planner.params import RobotProfile
+from planner.plan import SupportPhase
+from sims.crowd import Crowd
+from sims.ground import (
+    GroundContacts,
+    convex_hull,
+    polygon_margin,
+    rectangle_margin,
+    sole_corners,
+)
+from wbc.ik import IkError, IkSettings
+from wbc.tracker import WholeBodyTracker
+
+
+@dataclass(frozen=True)
+class FullBodySettings:
+    stabilizer: bool = True
+    dcm_gain: float = 0.6
+    max_correction_m: float = 0.1  # bound on the stabiliser's shift of the CoM target [m]
+    standing_rate: float = 4.0  # of the CoM's move to the middle of the feet at rest [rad/s]
+    #: Robot-pedestrian contacts are scanned at every physics step once someone is this close
+    #: to the CoM (capsule radius 0.25 m + the arms' reach, with room) [m].
+    contact_scan_m: float = 1.5
+    fall_height_m: float = 0.55
+    max_tilt_rad: float = math.radians(30.0)
+    settle_s: float = 0.3  # standing still before the episode's first sample
+    max_qvel: float = 1e3
+    physics: PhysicsSettings = field(default_factory=PhysicsSettings)
+    ik: IkSettings = field(default_factory=IkSettings)
+
+    def __post_init__(self) -> None:
+        if self.dcm_gain < 0:
+            raise ValueError(f"dcm_gain: expected >= 0, received {self.dcm_gain!r}")
+
+
+class PhysicsBody:
+    """The humanoid that walks the plans of a reduced episode (``run_episode(body=...)``)."""
+
+    def __init__(self, profile: RobotProfile, crowd: Crowd, sample_s: float,
+                 settings: FullBodySettings | None = None,
+                 desc: RobotDescription = TALOS) -> None:
+        self.settings = s = settings or FullBodySettings()
+        self.profile = profile
+        self.crowd = crowd
+        self.pin = load(desc)
+        q_walk = walking_posture(self.pin, profile.com_height_m)
+        self.tracker = WholeBodyTracker(self.pin, profile, q_walk, s.ik)
+        self.mj: MujocoRobot = build(desc, pedestrians=crowd.size, physics=s.physics)
+        self.m = self.mj.model
+        self.d = self.mj.data()
+        self.jmap = JointMap(self.pin.model, self.mj)
+        self.ground = GroundContacts(self.m, self.mj.floor_geom, self.mj.sole_geoms,
+                                     self.mj.robot_geoms)
+        self.root = mujoco.mj_name2id(self.m, mujoco.mjtObj.mjOBJ_BODY, desc.root_link)
+        self.torso = mujoco.mj_name2id(self.m, mujoco.mjtObj.mjOBJ_BODY, desc.torso)
+        self.sole_bodies = [mujoco.mj_name2id(self.m, mujoco.mjtObj.mjOBJ_BODY, n)
+                            for n in (desc.left_sole, desc.right_sole)]
+        self.omega = profile.omega
+        self.q_ik = self.tracker.q0.copy()
+        self.steps_per_tick = round(s.ik.dt_s / s.physics.timestep_s)
+        self.ticks_per_sample = round(sample_s / s.ik.dt_s)
+        self._transitions: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        self._contact_start: list[np.ndarray | None] = [None, None]
+        self._offset = np.zeros(2)  # standing offset of the CoM reference (see _stand) [m]
+        self._offset_rate = np.zeros(2)
+        self._nearest_person_m = float("inf")
+        self._bad_warnings = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                              mujoco.mjtWarning.mjWARN_BADQACC)
+        self.log = _BodyLog()
+        self._reset()
+        self.ended: str | None = None  # "fell" or "diverged"
+        self.message: str | None = None
+        self.wall = {"physics": 0.0, "ik": 0.0}
+
+    # -- set-up -----------------------------------------------------------------------------
+    def _reset(self) -> None:
+        m, d = self.m, self.d
+        self.jmap.q_to_mujoco(self.q_ik, d.qpos)
+        self._send(self.q_ik)
+        if self.crowd.size:
+            place(d, self.mj.pedestrian_mocap, self.crowd.positions_m)
+        mujoco.mj_forward(m, d)
+        for _ in range(round(self.settings.settle_s / m.opt.timestep)):
+            mujoco.mj_step(m, d)
+        self._measured = self.com_state()
+        self._record_sample()  # row 0 of the trace: the state at t = 0
+
+    def _send(self, q: np.ndarray) -> None:
+        self.d.ctrl[self.mj.actuator_of_joint] = q[self.jmap.pin_q]
+
+    # -- measurements -----------------------------------------------------------------------
+    def com_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Measured CoM ``(3,)`` [m] and CoM velocity ``(3,)`` [m/s]."""
+        mujoco.mj_subtreeVel(self.m, self.d)
+        return self.d.subtree_com[self.root].copy(), self.d.subtree_linvel[self.root].copy()
+
+    def _transition(self, tau: float):
+        ab = self._transitions.get(tau)
+        if ab is None:
+            ab = self._transitions[tau] = transition(self.omega, tau)
+        return ab
+
+    # -- one MPC sample ---------------------------------------------------------------------
+    def advance(self, t_s: float, x: np.ndarray, u: np.ndarray, phase: SupportPhase,
+                plan_at_rest: bool) -> str | None:
+        """Walk the sample ``[t_s, t_s + T]``; returns "fell" or "diverged" to end it."""
+        if self.ended:
+            return self.ended
+        s, tr, d, m = self.settings, self.tracker, self.d, self.m
+        dt = tr.dt_s
+        for i in range(1, self.ticks_per_sample + 1):
+            t = t_s + i * dt
+            a, b = self._transition(i * dt)
+            c_ref = a[0] @ x.T + b[0] * u + self._offset
+            cd_ref = a[1] @ x.T + b[1] * u + self._offset_rate
+            c_cmd = c_ref.copy()
+            if s.stabilizer:
+                com, vel = self._measured  # after the previous tick's physics steps
+                xi_meas = com[:2] + vel[:2] / self.omega
+                xi_ref = c_ref + cd_ref / self.omega
+                c_cmd += np.clip(s.dcm_gain * (xi_ref - xi_meas), -s.max_correction_m,
+                                 s.max_correction_m)
+            w0 = time.perf_counter()
+            try:
+                feet = tr.set_targets(t, np.array([c_cmd[0], c_cmd[1],
+                                                   self.profile.com_height_m]),
+                                      phase, plan_com_m=c_ref)
+                self.q_ik, _ = tr.ik.step(self.q_ik, t)
+            except IkError as e:
+                return self._end("diverged", f"IK failed: {e}")
+            self._stand(dt, c_ref - self._offset, feet, plan_at_rest)
+            w1 = time.perf_counter()
+            self._send(self.q_ik)
+            if self.crowd.size:
+                place(d, self.mj.pedestrian_mocap, self.crowd.at(t - dt))
+            near = self.crowd.size and self._nearest_person_m < s.contact_scan_m
+            for step in range(1, self.steps_per_tick + 1):
+                mujoco.mj_step(m, d)
+                if near:
+                    self._pedestrian_contacts(t - dt + step * m.opt.timestep)
+            w2 = time.perf_counter()
+            self.wall["ik"] += w1 - w0
+            self.wall["physics"] += w2 - w1
+            verdict = self._check(t, c_ref, plan_at_rest)
+            if verdict:
+                return verdict
+        self._record_sample()
+        return None
+
+    def _stand(self, dt: float, plan_com: np.ndarray, feet, plan_at_rest: bool) -> None:
+        """While the plan is over and both feet are down, move the body's CoM reference from
+        the plan's captured CoM to the middle of the feet (a critically damped offset, 4 rad/s);
+        back to the plan when walking resumes. The reduced model's captured state balances
+        on an edge of one foot, which a real body cannot hold for long."""
+        if plan_at_rest and feet.left_contact and feet.right_contact:
+            target = 0.5 * (feet.left_m[:2] + feet.right_m[:2]) - plan_com
+        else:
+            target = np.zeros(2)
+        w = self.settings.standing_rate
+        acc = w * w * (target - self._offset) - 2 * w * self._offset_rate
+        self._offset_rate = self._offset_rate + dt * acc
+        self._offset = self._offset + dt * self._offset_rate
+
+    def _pedestrian_contacts(self, t: float) -> None:
+        if self.log.contact_time is not None:
+            return
+        hits = robot_contacts(self.m, self.d, self.mj.robot_geoms, self.mj.pedestrian_geoms)
+        if hits:
+            self.log.contact_time = t
+            names = sorted({self.mj.body_of_geom_name[g] for g, _ in hits})
+            self.log.contact_bodies = names
+            self.log.contact_people = sorted({k for _, k in hits})
+
+    def _end(self, verdict: str, message: str) -> str:
+        self.ended, self.message = verdict, message
+        return verdict
+
+    def _check(self, t: float, c_ref: np.ndarray, plan_at_rest: bool) -> str | None:
+        """Fall and divergence checks, then the margins, after one tick of physics."""
+        s, d, log = self.settings, self.d, self.log
+        # MuJoCo resets a state that became NaN (with a warning): count those too.
+        bad = sum(d.warning[w].number for w in self._bad_warnings)
+        if bad or not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()) or (
+                np.abs(d.qvel).max() > s.max_qvel):
+            log.fall_time = t
+            return self._end("diverged", f"MuJoCo state not finite or exploding at t = {t:.3f} s")
+        com, vel = self._measured = self.com_state()
+        log.com_error.append(math.hypot(com[0] - c_ref[0], com[1] - c_ref[1]))
+        base_z = d.qpos[2]
+        tilt = math.acos(min(1.0, max(-1.0, d.xmat[self.torso][8])))
+        soles, foreign, zmp = self.ground.read(d)
+        reason = None
+        if base_z < s.fall_height_m:
+            reason = f"base height {base_z:.2f} m below {s.fall_height_m} m"
+        elif tilt > s.max_tilt_rad:
+            reason = f"torso tilt {math.degrees(tilt):.0f} deg above 30 deg"
+        elif foreign:
+            reason = "a robot geom other than the soles touched the floor"
+        if reason is not None:
+            log.fall_time, log.fall_reason = t, reason
+            return self._end("fell", reason)
+        touching = []
+        for k in (0, 1):
+            b = self.sole_bodies[k]
+            if soles[k]:
+                touching.append(b)
+                log.stance_tilt = max(log.stance_tilt, math.acos(min(1.0, d.xmat[b][8])))
+                start = self._contact_start[k]
+                if start is None:
+                    start = self._contact_start[k] = d.xpos[b][:2].copy()
+                log.slip = max(log.slip, math.hypot(d.xpos[b][0] - start[0],
+                                                    d.xpos[b][1] - start[1]))
+            else:
+                self._contact_start[k] = None
+        if zmp is not None and touching:
+            size = self.mj.desc.sole_size_m
+            if len(touching) == 1:
+                b = touching[0]
+                margin = rectangle_margin(zmp, d.xpos[b], d.xmat[b], size)
+            else:
+                corners = [sole_corners(d.xpos[b], d.xmat[b].reshape(3, 3), size)
+                           for b in touching]
+                margin = polygon_margin(zmp, convex_hull(np.vstack(corners)))
+            log.zmp_margin.append(margin)
+            log.last_zmp = zmp
+        if self.crowd.size:
+            people = self.crowd.at(t)
+            dist = np.hypot(people[:, 0] - com[0], people[:, 1] - com[1])
+            nearest = self._nearest_person_m = float(dist.min())
+            log.min_distance = min(log.min_distance, nearest)
+            if log.collision is None and nearest < 1.0:
+                speed = math.hypot(vel[0], vel[1])
+                log.collision = (t, plan_at_rest and speed < 0.1, speed)
+        return None
+
+    def _record_sample(self) -> None:
+        com, _ = self.com_state()
+        log = self.log
+        log.com_measured.append(com)
+        log.base_height.append(float(self.d.qpos[2]))
+        log.zmp.append(log.last_zmp if log.last_zmp is not None else np.full(2, np.nan))
+        log.q.append(self.d.qpos.copy())
+
+    # -- results ----------------------------------------------------------------------------
+    def summary(self, simulated_s: float, wall_s: float) -> dict:
+        log = self.log
+        margins = np.array(log.zmp_margin) if log.zmp_margin else np.zeros(0)
+        com_err = np.array(log.com_error) if log.com_error else np.zeros(1)
+        coll = log.collision
+        return {
+            "fell": self.ended == "fell",
+            "fall_time": log.fall_time if self.ended else None,
+            "fall_reason": log.fall_reason if self.ended == "fell" else self.message,
+            "diverged": self.ended == "diverged",
+            "pedestrian_contact_time": log.contact_time,
+            "pedestrian_contact_bodies": log.contact_bodies,
+            "com_error_max": float(com_err.max()),
+            "com_error_median": float(np.median(com_err)),
+            "zmp_outside_ratio": float(np.mean(margins < 0)) if len(margins) else 0.0,
+            "zmp_margin_min": float(margins.min()) if len(margins) else None,
+            "stance_tilt_max": float(log.stance_tilt),
+            "foot_slip_max": float(log.slip),
+            "realtime_factor": simulated_s / wall_s if wall_s > 0 else None,
+            "collided": coll is not None,
+            "collision_time": None if coll is None else coll[0],
+            "at_rest_at_collision": None if coll is None else bool(coll[1]),
+            "speed_at_collision": None if coll is None else coll[2],
+            "min_distance": None if not np.isfinite(log.min_distance) else log.min_distance,
+            "physics_s": self.wall["physics"],
+            "ik_s": self.wall["ik"],
+        }
+
+    def trace(self, rows: int) -> dict[str, np.ndarray]:
+        log = self.log
+
+        def pad(values, shape):  # rows the body did not reach (it fell) stay NaN
+            out = np.full((rows, *shape), np.nan)
+            arr = np.asarray(values)[:rows]
+            out[:len(arr)] = arr
+            return out
+
+        return {"com_measured": pad(log.com_measured, (3,)),
+                "base_height": pad(log.base_height, ()),
+                "zmp_measured": pad(log.zmp, (2,)),
+                "q": pad(log.q, (self.m.nq,))}
+
+
+def full_body(config, stabilizer: bool = True, settings: FullBodySettings | None = None):
+    """The ``body`` argument of ``run_episode`` for a full-body episode of ``config``."""
+    from dataclasses import replace
+
+    import planner
+
+    s = replace(settings or FullBodySettings(), stabilizer=stabilizer)
+    prof = planner.profile(config.profile)
+    return lambda crowd: PhysicsBody(prof, crowd, config.settings.sample_s, s)
+
+
+@dataclass
+class _BodyLog:
+    com_measured: list = field(default_factory=list)
+    base_height: list = field(default_factory=list)
+    zmp: list = field(default_factory=list)
+    q: list = field(default_factory=list)
+    com_error: list = field(default_factory=list)
+    zmp_margin: list = field(default_factory=list)
+    last_zmp: np.ndarray | None = None
+    contact_time: float | None = None
+    contact_bodies: list = field(default_factory=list)
+    contact_people: list = field(default_factory=list)
+    fall_time: float | None = None
+    fall_reason: str | None = None
+    stance_tilt: float = 0.0
+    slip: float = 0.0
+    min_distance: float = float("inf")
+    collision: tuple | None = None
+

@@ -1,0 +1,119 @@
+"""Full-body episodes: Talos walks the reduced-model plans in MuJoCo."""
+
+import json
+
+import mujoco
+import numpy as np
+import pytest
+
+from planner import profile
+from sims.cli import main
+from sims.crowd import Crowd
+from sims.episode import EpisodeConfig, run_episode
+from sims.fullbody import FullBodySettings, PhysicsBody, full_body
+
+pytestmark = pytest.mark.fullbody
+FULLBODY_FIELDS = {"fell", "fall_time", "fall_reason", "diverged", "pedestrian_contact_time",
+                   "pedestrian_contact_bodies", "com_error_max", "zmp_outside_ratio",
+                   "foot_slip_max", "realtime_factor", "reduced"}
+
+
+@pytest.fixture(scope="module")
+def walk_and_stop():
+    """20 s at 0.5 m/s, then asked to stop, then 7 s more."""
+    config = EpisodeConfig(M=1, Z=0, profile="talos", duration=27.0, stop_at=20.0)
+    return run_episode(config, body=full_body(config))
+
+
+def test_walks_20s_at_the_reference_speed_then_stops_and_stands(walk_and_stop) -> None:
+    s, tr = walk_and_stop.summary, walk_and_stop.trace
+    assert not s["fell"] and not s["diverged"]
+    com = tr["com_measured"]
+    t = tr["t"]
+    speed = (com[200, 0] - com[40, 0]) / (t[200] - t[40])  # from 4 s to 20 s
+    assert speed == pytest.approx(0.5, rel=0.10)
+    assert s["com_error_median"] < 0.02
+    assert s["com_error_max"] < 0.04
+    # At rest within 4 s of the request (the reduced model needs ~3 s), then standing 3 s at
+    # the walking height.
+    last = t >= 24.0
+    v = np.linalg.norm(np.diff(com[last, :2], axis=0), axis=1) / 0.1
+    assert np.all(v < 0.02)
+    assert np.all(np.abs(tr["base_height"][last] - tr["base_height"][40]) < 0.03)
+    assert s["reduced"]["collided"] is False
+
+
+def test_the_stabiliser_gain_and_its_sign() -> None:
+    """Without DCM feedback, or with the opposite sign, the same walk falls."""
+    outcomes = {}
+    no_crowd = Crowd(np.zeros((0, 2)), np.zeros((0, 2)))
+    for label, settings in (("off", FullBodySettings(stabilizer=False)),
+                            ("negative", _negative_gain())):
+        config = EpisodeConfig(M=1, Z=0, profile="talos", duration=12.0)
+        body = PhysicsBody(profile("talos"), no_crowd, 0.1, settings)
+        outcomes[label] = run_episode(config, body=body).summary
+    assert outcomes["off"]["fell"]
+    assert outcomes["negative"]["fell"]
+    assert outcomes["negative"]["fall_time"] < 12.0
+
+
+def _negative_gain() -> FullBodySettings:
+    s = FullBodySettings()
+    object.__setattr__(s, "dcm_gain", -0.6)  # bypass validation: the wrong sign on purpose
+    return s
+
+
+def test_a_pedestrian_walking_into_the_standing_robot(tmp_path) -> None:
+    crowd = Crowd(np.array([[2.0, 0.0]]), np.array([[-0.5, 0.0]]))
+    config = EpisodeConfig(M=4, Z=1, profile="talos", duration=5.0, stop_at=0.0)
+    body = PhysicsBody(profile("talos"), crowd, 0.1)
+    r = run_episode(config, crowd=crowd, body=body)
+    s = r.summary
+    assert s["pedestrian_contact_time"] is not None
+    assert s["pedestrian_contact_bodies"]
+    # Independent check: replay the recorded configurations and find the first sample at
+    # which the capsule overlaps a robot geom.
+    m, d = body.m, body.mj.data()
+    first = None
+    for k, qpos in enumerate(r.trace["q"]):
+        if np.isnan(qpos).any():
+            break
+        d.qpos[:] = qpos
+        d.mocap_pos[body.mj.pedestrian_mocap, :2] = crowd.at(r.trace["t"][k])
+        mujoco.mj_forward(m, d)
+        dist = min(mujoco.mj_geomDistance(m, d, int(body.mj.pedestrian_geoms[0]), g, 0.1, None)
+                   for g in np.flatnonzero(body.mj.robot_geoms))
+        if dist < 0:
+            first = r.trace["t"][k]
+            break
+    assert first is not None
+    assert first - 0.1 - 1e-9 <= s["pedestrian_contact_time"] <= first + 1e-9
+    # It stood (feet down: the plan is a final double support) until the contact.
+    assert s["fall_time"] is None or s["fall_time"] > s["pedestrian_contact_time"]
+    assert np.all(r.trace["support_side"] == 2)
+
+
+def test_divergence_ends_the_episode_with_a_verdict() -> None:
+    config = EpisodeConfig(M=4, Z=0, profile="talos", duration=3.0)
+    body = PhysicsBody(profile("talos"), Crowd(np.zeros((0, 2)), np.zeros((0, 2))), 0.1)
+    body.d.qvel[10] = np.nan  # a corrupted state
+    s = run_episode(config, body=body).summary
+    assert s["diverged"] and not s["fell"]
+    assert s["fall_reason"].startswith("MuJoCo state not finite or exploding at t = ")
+    assert s["fall_time"] == pytest.approx(0.005)
+
+
+def test_a_crowd_episode_the_reduced_model_completes(capsys, tmp_path) -> None:
+    trace = tmp_path / "fb.npz"
+    code = main(["episode", "--fullbody", "--M", "4", "--Z", "16", "--seed", "6",
+                 "--duration", "12", "--json", "--trace", str(trace)])
+    s = json.loads(capsys.readouterr().out)
+    assert code == 0 and FULLBODY_FIELDS <= set(s)
+    assert s["profile"] == "talos"
+    assert not s["reduced"]["collided"]
+    assert not s["fell"] and not s["diverged"] and s["pedestrian_contact_time"] is None
+    with np.load(trace) as tr:
+        n = len(tr["t"])
+        assert tr["com_measured"].shape == (n, 3) and tr["base_height"].shape == (n,)
+        assert tr["zmp_measured"].shape == (n, 2) and tr["q"].shape[0] == n
+        assert np.all(np.abs(tr["com_measured"][1:, :2] - tr["com"][1:]) < 0.06)

@@ -46,6 +46,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="full body: no DCM feedback, the plan alone")
     ep.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     ep.add_argument("--trace", metavar="PATH.npz", help="write the per-sample trace")
+    ep.add_argument("--rerun", metavar="PATH.rrd", help="write a rerun recording")
+
+    vw = sub.add_parser("view", help="open a recording in the rerun viewer")
+    vw.add_argument("path", help="a .rrd recording")
 
     sw = sub.add_parser("sweep", help="many episodes over a grid, into a results database")
     sw.add_argument("--preset", default=None, help="a grid by name (paper, smoke)")
@@ -62,6 +66,16 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--backend", default="local", choices=["local", "ray"])
     sw.add_argument("--address", default=None, help="Ray cluster address (default: local)")
     sw.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+    va = sub.add_parser("validate", help="full-body re-runs of a sample of a study's episodes")
+    va.add_argument("--db", default="logs/study.sqlite", help="a study's results database")
+    va.add_argument("--sample", type=_sample, default=60, help="scenarios to re-run, or 'all'")
+    va.add_argument("--workers", type=int, default=None, help="worker processes [all cores]")
+    va.add_argument("--backend", default="local", choices=["local", "ray"])
+    va.add_argument("--address", default=None, help="Ray cluster address (default: local)")
+    va.add_argument("--recordings", default="logs/validate",
+                    help="folder for the traces of disagreements")
+    va.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
     rp = sub.add_parser("report", help="tables and plots from a results database")
     rp.add_argument("--db", default="logs/study.sqlite")
@@ -87,6 +101,47 @@ def _float_list(text: str) -> list[float]:
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected numbers separated by commas, "
                                          f"received {text!r}") from None
+
+
+def _sample(text: str) -> int | None:
+    if text == "all":
+        return None
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1 or 'all', received {text!r}")
+    return value
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    import os
+    import shutil
+
+    if not Path(args.path).is_file():
+        raise BadInput(f"crowdwalk view: no recording at {args.path!r}")
+    viewer = shutil.which("rerun")
+    if viewer is None:
+        raise BadInput("crowdwalk view: the rerun viewer is not installed (pip install rerun-sdk)")
+    os.execv(viewer, [viewer, args.path])
+    return 0
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from sims.executors import executor_factory
+    from sims.validate import run_validation
+
+    if not Path(args.db).is_file():
+        raise BadInput(f"crowdwalk validate: --db: no database at {args.db!r}")
+    try:
+        factory = executor_factory(args.backend, args.workers, args.address)
+        result = run_validation(args.db, args.sample, factory, quiet=args.quiet,
+                                recordings_dir=args.recordings)
+    except ValueError as e:
+        raise BadInput(f"crowdwalk validate: {e}") from None
+    print(json.dumps(result))
+    return 0
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
@@ -142,6 +197,8 @@ def _cmd_episode(args: argparse.Namespace) -> int:
                                profile=args.profile or default_profile, stop_at=args.stop_at)
         if args.trace:
             check_writable(args.trace, "--trace")
+        if args.rerun:
+            check_writable(args.rerun, "--rerun")
     except ValueError as e:
         raise BadInput(f"crowdwalk episode: {_as_option(str(e))}") from None
     body = None
@@ -149,9 +206,27 @@ def _cmd_episode(args: argparse.Namespace) -> int:
         from sims.fullbody import full_body
 
         body = full_body(config, stabilizer=not args.no_stabilizer)
-    result = run_episode(config, body=body)
+    recorder = None
+    if args.rerun:
+        from sims.recording import EpisodeRecorder
+
+        recorder = EpisodeRecorder()
+    holder: list = []
+    if body is not None:
+        make = body
+
+        def body(crowd, make=make):  # keep the body: the recording draws it
+            holder.append(make(crowd))
+            return holder[0]
+
+    result = run_episode(config, body=body, observer=recorder)
     if args.trace:
         write_npz(args.trace, result.trace)
+    if recorder is not None:
+        from sims.recording import write
+
+        write(args.rerun, result, recorder, holder[0] if holder else None,
+              config.settings.sample_s, config.settings.perception_range_m)
     if args.json:
         print(json.dumps(result.summary))
     else:
@@ -189,7 +264,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args = parser.parse_args(argv)
         handlers = {"episode": _cmd_episode, "sweep": _cmd_sweep, "report": _cmd_report,
-                    "bench": _cmd_bench}
+                    "validate": _cmd_validate, "view": _cmd_view, "bench": _cmd_bench}
         return handlers[args.command](args)
     except BadInput as e:
         print(str(e).splitlines()[0], file=sys.stderr)

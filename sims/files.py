@@ -29,6 +29,9 @@ def atomic_path(path: str | os.PathLike, suffix: str = ""):
     p = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=suffix, dir=p.parent or ".")
     os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)  # as an ordinary new file, not mkstemp's 0600
     try:
         yield Path(tmp)
         os.replace(tmp, p)

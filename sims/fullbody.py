@@ -102,6 +102,10 @@ class PhysicsBody:
         self._offset = np.zeros(2)  # standing offset of the CoM reference (see _stand) [m]
         self._offset_rate = np.zeros(2)
         self._nearest_person_m = float("inf")
+        self._ticks = 0
+        from sims.recording import ROBOT_RATE_HZ
+
+        self._robot_every = max(1, round(1.0 / (ROBOT_RATE_HZ * s.ik.dt_s)))
         self._bad_warnings = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
                               mujoco.mjtWarning.mjWARN_BADQACC)
         self.log = _BodyLog()
@@ -182,8 +186,16 @@ class PhysicsBody:
             verdict = self._check(t, c_ref, plan_at_rest)
             if verdict:
                 return verdict
+            self._ticks += 1
+            if self._ticks % self._robot_every == 0:
+                self.log.robot_t.append(t)
+                self.log.robot_q.append(self.jmap.q_from_mujoco(d.qpos))
         self._record_sample()
         return None
+
+    def robot_frames(self) -> tuple[np.ndarray, list[np.ndarray]]:
+        """Times [s] and Pinocchio configurations of the measured body at ``ROBOT_RATE_HZ``."""
+        return np.asarray(self.log.robot_t), self.log.robot_q
 
     def _stand(self, dt: float, plan_com: np.ndarray, feet, plan_at_rest: bool) -> None:
         """While the plan is over and both feet are down, move the body's CoM reference from
@@ -352,4 +364,6 @@ class _BodyLog:
     slip: float = 0.0
     min_distance: float = float("inf")
     collision: tuple | None = None
+    robot_t: list = field(default_factory=list)  # the measured body for recordings
+    robot_q: list = field(default_factory=list)
 

@@ -144,9 +144,14 @@ def build_report(rows: list[dict]) -> tuple[str, dict]:
 
 
 def write_report(db: str | Path, out: str | Path | None) -> str:
+    from sims.validate import agreement_report
+
     with Store(db) as store:
         rows = store.rows("done")
     text, tables = build_report(rows)
+    validation = agreement_report(db)
+    if validation:
+        text = f"{text}\n{validation}"
     if out is not None:
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)

@@ -143,34 +143,42 @@ def local_executor(workers: int | None) -> Executor:
                                mp_context=get_context("spawn"))
 
 
+def run_jobs(jobs: list[tuple[str, dict]], store: Store, worker: Callable[[list[dict]], list[dict]],
+             executor_factory: Callable[[], Executor], batch_size: int = 8,
+             quiet: bool = False) -> dict:
+    """Run the jobs ``(row id, payload)`` not yet done in ``store`` with ``worker`` (a
+    module-level function from a batch of payloads to rows), committing rows as they come."""
+    start = time.monotonic()
+    finished = store.finished_ids()
+    todo = [payload for jid, payload in jobs if jid not in finished]
+    progress = Progress(len(jobs), quiet=quiet)
+    progress.done = len(jobs) - len(todo)
+    batches = [todo[i:i + batch_size] for i in range(0, len(todo), batch_size)]
+    failed = 0
+    if batches:
+        with executor_factory() as executor:
+            futures: list[Future] = [executor.submit(worker, b) for b in batches]
+            try:
+                for fut in as_completed(futures):
+                    rows = fut.result()
+                    for row in rows:
+                        store.write(row)
+                    n_failed = sum(r["status"] == "failed" for r in rows)
+                    failed += n_failed
+                    progress.update(len(rows), n_failed)
+            except BaseException:
+                for fut in futures:
+                    fut.cancel()
+                raise
+    return {"total": len(jobs), "ran": len(todo), "failed": failed,
+            "skipped": len(jobs) - len(todo), "wall_s": time.monotonic() - start,
+            "rows": store.count()}
+
+
 def run_sweep(grid_configs: list[EpisodeConfig], db: str | Path,
               executor_factory: Callable[[], Executor], batch_size: int = 8,
               quiet: bool = False) -> dict:
     """Run every episode not yet done in ``db``; returns counts."""
-    start = time.monotonic()
+    jobs = [(episode_id(_config_key(c)), _fields(c)) for c in grid_configs]
     with Store(db) as store:
-        finished = store.finished_ids()
-        todo = [c for c in grid_configs if episode_id(_config_key(c)) not in finished]
-        progress = Progress(len(grid_configs), quiet=quiet)
-        progress.done = len(grid_configs) - len(todo)
-        batches = [[_fields(c) for c in todo[i:i + batch_size]]
-                   for i in range(0, len(todo), batch_size)]
-        failed = 0
-        if batches:
-            with executor_factory() as executor:
-                futures: list[Future] = [executor.submit(run_batch, b) for b in batches]
-                try:
-                    for fut in as_completed(futures):
-                        rows = fut.result()
-                        for row in rows:
-                            store.write(row)
-                        n_failed = sum(r["status"] == "failed" for r in rows)
-                        failed += n_failed
-                        progress.update(len(rows), n_failed)
-                except BaseException:
-                    for fut in futures:
-                        fut.cancel()
-                    raise
-        return {"total": len(grid_configs), "ran": len(todo), "failed": failed,
-                "skipped": len(grid_configs) - len(todo), "wall_s": time.monotonic() - start,
-                "rows": store.count()}
+        return run_jobs(jobs, store, run_batch, executor_factory, batch_size, quiet)

@@ -1,0 +1,293 @@
+"""Rerun recordings of episodes, written headless to ``.rrd`` files.
+
+During the episode ``EpisodeRecorder`` (an ``EpisodeObserver``) keeps what each re-plan
+decided, as small arrays; at the end ``write`` sends everything column-wise
+(``send_columns``), so recording costs a few milliseconds per episode plus the file, not a
+``log`` call per item per sample. Timelines: ``time`` (simulation time [s]) and ``sample``.
+
+Entities (the floor plane is z = 0, the reduced model drawn at z = 0 too):
+
+- ``world/robot/{com,cop,capture_point}``: reduced-model points, every sample;
+  ``world/robot/fov``: the perception circle; ``world/footsteps/executed``: the support
+  rectangle (left blue, right red, both grey), every sample.
+- ``world/plan/{com,cop}``: the plan of each re-plan over its horizon (line strips);
+  ``world/footsteps/planned``: its footsteps.
+- ``world/crowd/true``: each pedestrian as a capsule, every sample; ``world/crowd/perceived``
+  and ``world/crowd/uncertainty`` (flat discs of radius sigma(t) along the predicted paths),
+  ``world/crowd/constraints``: the boundary of each active linearised constraint (a 1 m
+  segment), at each re-plan.
+- ``world/events`` (markers) and ``events`` (text log): collisions, pedestrian contacts,
+  infeasible re-plans (fallbacks), falls.
+- ``plots/...``: distance to the nearest person, CoM speed, re-plan time, Newton iterations;
+  full body: CoM tracking error, measured ZMP against the planned CoP.
+- ``world/humanoid/...`` (full body): the URDF's visual meshes, stored once, moved by one
+  transform per mesh at ``ROBOT_RATE_HZ`` (50 Hz) from the measured configuration.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from sims.episode import EpisodeObserver
+
+ROBOT_RATE_HZ = 50
+COLOURS = {0: (60, 120, 230), 1: (220, 70, 60), 2: (150, 150, 150)}
+CIRCLE = np.stack([np.cos(np.linspace(0, 2 * np.pi, 49)), np.sin(np.linspace(0, 2 * np.pi, 49)),
+                   np.zeros(49)], axis=1)
+
+
+@dataclass
+class _Replan:
+    k: int
+    infeasible: bool
+    wall_ms: float
+    newton: int
+    plan_com: np.ndarray | None = None
+    plan_cop: np.ndarray | None = None
+    footsteps: np.ndarray | None = None
+    sides: np.ndarray | None = None
+    predicted: np.ndarray | None = None  # (K, n, 2)
+    sigma: np.ndarray | None = None  # (n,)
+    segments: list = field(default_factory=list)
+
+
+class EpisodeRecorder(EpisodeObserver):
+    def __init__(self) -> None:
+        self.replans: list[_Replan] = []
+
+    def after_replan(self, k, nav, x, obstacles, record) -> None:
+        r = _Replan(k, record.infeasible, record.wall_s * 1e3, record.newton_iterations)
+        if not record.infeasible:
+            plan = nav.plan
+            r.plan_com, r.plan_cop = plan.com.copy(), plan.cop.copy()
+            r.footsteps = plan.footsteps_m.copy()
+            r.sides = np.array([f.side for f in plan.schedule.footsteps], dtype=int)
+        if obstacles is not None and obstacles.count:
+            r.predicted = obstacles.positions_m.copy()
+            r.sigma = obstacles.sigma_m.copy()
+            if r.plan_com is not None:
+                n = r.plan_com.shape[0] - 1
+                rel = r.plan_com[None, 1:] - r.predicted[:, :n]
+                dist = np.linalg.norm(rel, axis=2)
+                margin = dist - r.sigma[None, :n]
+                for person in np.flatnonzero(margin.min(axis=1) < 0.01):
+                    j = int(np.argmin(margin[person]))
+                    normal = rel[person, j] / dist[person, j]
+                    foot = r.predicted[person, j] + r.sigma[j] * normal
+                    tangent = np.array([-normal[1], normal[0]])
+                    r.segments.append(np.array([foot - 0.5 * tangent, foot + 0.5 * tangent]))
+        self.replans.append(r)
+
+
+def _z0(xy: np.ndarray, z: float = 0.0) -> np.ndarray:
+    out = np.zeros((*xy.shape[:-1], 3))
+    out[..., :2] = xy
+    out[..., 2] = z
+    return out
+
+
+def write(path: str | os.PathLike, result, recorder: EpisodeRecorder, body=None,
+          sample_s: float = 0.1, perception_range_m: float = 4.0) -> None:
+    """Write the recording of an episode atomically (temporary file, then rename)."""
+    import rerun as rr
+
+    from sims.files import atomic_path
+
+    with atomic_path(path, suffix=".rrd") as tmp:
+        rec = rr.RecordingStream("crowdwalk", recording_id=str(Path(path).stem))
+        rec.save(str(tmp))
+        rec.send_blueprint(_blueprint())
+        _write_reduced(rec, result, recorder, sample_s, perception_range_m)
+        if body is not None:
+            _write_body(rec, result, body)
+        rec.flush()
+        rec.disconnect()
+
+
+def _blueprint():
+    import rerun.blueprint as rrb
+
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(origin="world", name="scene"),
+            rrb.Vertical(
+                rrb.TimeSeriesView(origin="plots/distance", name="nearest person [m]"),
+                rrb.TimeSeriesView(origin="plots/speed", name="CoM speed [m/s]"),
+                rrb.TimeSeriesView(origin="plots/replan", name="re-plans"),
+                rrb.TimeSeriesView(origin="plots/body", name="full body"),
+                rrb.TextLogView(origin="events", name="events"),
+            ),
+            column_shares=[3, 2],
+        ),
+        collapse_panels=True,
+    )
+
+
+def _write_reduced(rec, result, recorder: EpisodeRecorder, dt: float, fov_m: float) -> None:
+    import rerun as rr
+
+    tr = result.trace
+    n = len(tr["t"])
+    times = [rr.TimeColumn("time", duration=tr["t"]),
+             rr.TimeColumn("sample", sequence=np.arange(n))]
+    omega = float(np.sqrt(9.81 / _com_height(tr)))
+    xi = tr["com"] + tr["com_vel"] / omega
+    for name, xy, colour, radius in (("com", tr["com"], (30, 30, 30), 0.04),
+                                     ("cop", tr["cop"], (240, 160, 0), 0.025),
+                                     ("capture_point", xi, (150, 0, 200), 0.025)):
+        rec.send_columns(f"world/robot/{name}", indexes=times, columns=rr.Points3D.columns(
+            positions=_z0(xy), colors=np.tile(colour, (n, 1)), radii=np.full(n, radius)))
+    fov = tr["com"][:, None, :] + fov_m * CIRCLE[None, :, :2]
+    rec.send_columns("world/robot/fov", indexes=times,
+                     columns=rr.LineStrips3D.columns(strips=list(_z0(fov, 0.002))))
+    half = np.where(tr["support_side"][:, None] == 2, [0.12, 0.18], [0.12, 0.07])
+    rec.send_columns("world/footsteps/executed", indexes=times, columns=rr.Boxes3D.columns(
+        centers=_z0(tr["support"], 0.001), half_sizes=_z0(half, 0.001),
+        colors=np.array([COLOURS[int(c)] for c in tr["support_side"]])))
+    z = tr["people"].shape[1]
+    if z:
+        rec.send_columns("world/crowd/true", indexes=times, columns=rr.Capsules3D.columns(
+            translations=_z0(tr["people"].reshape(-1, 2), 0.25), lengths=np.full(n * z, 1.25),
+            radii=np.full(n * z, 0.25), colors=np.tile((230, 130, 50), (n * z, 1))).partition(
+            np.full(n, z)))
+        dist = np.linalg.norm(tr["people"] - tr["com"][:, None, :], axis=2).min(axis=1)
+        rec.send_columns("plots/distance/nearest", indexes=times,
+                         columns=rr.Scalars.columns(scalars=dist))
+    speed = np.linalg.norm(tr["com_vel"], axis=1)
+    rec.send_columns("plots/speed/com", indexes=times, columns=rr.Scalars.columns(scalars=speed))
+    _write_replans(rec, recorder, dt)
+    _write_events(rec, result, dt)
+
+
+def _write_replans(rec, recorder: EpisodeRecorder, dt: float) -> None:
+    import rerun as rr
+
+    reps = recorder.replans
+    if not reps:
+        return
+    k = np.array([r.k for r in reps])
+    times = [rr.TimeColumn("time", duration=k * dt), rr.TimeColumn("sample", sequence=k)]
+    rec.send_columns("plots/replan/ms", indexes=times,
+                     columns=rr.Scalars.columns(scalars=[r.wall_ms for r in reps]))
+    rec.send_columns("plots/replan/newton", indexes=times,
+                     columns=rr.Scalars.columns(scalars=[r.newton for r in reps]))
+    ok = [r for r in reps if r.plan_com is not None]
+    if ok:
+        k_ok = np.array([r.k for r in ok])
+        t_ok = [rr.TimeColumn("time", duration=k_ok * dt), rr.TimeColumn("sample", sequence=k_ok)]
+        for name, attr, colour in (("com", "plan_com", (30, 30, 30)),
+                                   ("cop", "plan_cop", (240, 160, 0))):
+            rec.send_columns(f"world/plan/{name}", indexes=t_ok, columns=rr.LineStrips3D.columns(
+                strips=[_z0(getattr(r, attr), 0.003) for r in ok],
+                colors=np.tile(colour, (len(ok), 1))))
+        steps = [r.footsteps for r in ok]
+        sides = np.concatenate([r.sides for r in ok]) if ok else np.zeros(0, int)
+        rec.send_columns("world/footsteps/planned", indexes=t_ok, columns=rr.Boxes3D.columns(
+            centers=_z0(np.concatenate(steps).reshape(-1, 2), 0.004),
+            half_sizes=np.tile([0.12, 0.07, 0.002], (len(sides), 1)),
+            colors=np.array([(*COLOURS[int(c)], 90) for c in sides]).reshape(-1, 4),
+        ).partition([len(st) for st in steps]))
+    seen = [r for r in reps if r.predicted is not None]
+    if seen:
+        k_s = np.array([r.k for r in seen])
+        t_s = [rr.TimeColumn("time", duration=k_s * dt), rr.TimeColumn("sample", sequence=k_s)]
+        perceived = [2 * r.predicted[:, 0] - r.predicted[:, 1] for r in seen]  # at t, linearly
+        rec.send_columns("world/crowd/perceived", indexes=t_s, columns=rr.Points3D.columns(
+            positions=_z0(np.concatenate(perceived), 0.01)).partition([len(p) for p in perceived]))
+        centres, sizes = [], []
+        for r in seen:
+            c = r.predicted[:, 3::4]  # every 4th horizon sample: 0.4, 0.8, 1.2, 1.6 s
+            sg = np.broadcast_to(r.sigma[3::4], c.shape[:2])
+            centres.append(_z0(c.reshape(-1, 2), 0.005))
+            sizes.append(np.stack([sg.ravel(), sg.ravel(), np.full(sg.size, 0.002)], axis=1))
+        rec.send_columns("world/crowd/uncertainty", indexes=t_s, columns=rr.Ellipsoids3D.columns(
+            centers=np.concatenate(centres), half_sizes=np.concatenate(sizes),
+            colors=np.tile((230, 130, 50, 40), (sum(len(c) for c in centres), 1)),
+        ).partition([len(c) for c in centres]))
+        segs = [[_z0(sg, 0.006) for sg in r.segments] for r in seen]
+        rec.send_columns("world/crowd/constraints", indexes=t_s, columns=rr.LineStrips3D.columns(
+            strips=[s for group in segs for s in group],
+        ).partition([len(g) for g in segs]))
+
+
+def _write_events(rec, result, dt: float) -> None:
+    import rerun as rr
+
+    s, tr = result.summary, result.trace
+    events = []
+    for r in result.replans:
+        if r.infeasible:
+            events.append((r.sample * dt, "WARN", "infeasible re-plan: fallback on the last plan",
+                           None))
+    reduced = s.get("reduced", s)
+    if reduced.get("collided"):
+        t = reduced["collision_time"]
+        k = min(int(t / dt), len(tr["t"]) - 1)
+        state = "at rest" if reduced["at_rest_at_collision"] else "MOVING"
+        events.append((t, "ERROR", f"collision (reduced model), robot {state}", tr["com"][k]))
+    if s.get("pedestrian_contact_time") is not None:
+        t = s["pedestrian_contact_time"]
+        k = min(int(t / dt), len(tr["t"]) - 1)
+        events.append((t, "ERROR", "pedestrian contact: "
+                       + ", ".join(s["pedestrian_contact_bodies"]), tr["com"][k]))
+    if s.get("fell") or s.get("diverged"):
+        t = s["fall_time"]
+        k = min(int(t / dt), len(tr["t"]) - 1)
+        events.append((t, "CRITICAL", f"{'fell' if s['fell'] else 'diverged'}: "
+                       f"{s['fall_reason']}", tr["com"][k]))
+    for t, level, text, where in sorted(events, key=lambda e: e[0]):
+        rec.set_time("time", duration=t)
+        rec.set_time("sample", sequence=round(t / dt))
+        rec.log("events", rr.TextLog(text, level=level))
+        if where is not None:
+            rec.log("world/events", rr.Points3D([[where[0], where[1], 0.02]], radii=[0.08],
+                                                colors=[(255, 0, 0)], labels=[text]))
+
+
+def _com_height(trace) -> float:
+    import json
+
+    return float(json.loads(str(trace["config"]))["robot"]["com_height_m"])
+
+
+def _write_body(rec, result, body) -> None:
+    import pinocchio as pin
+    import rerun as rr
+
+    tr = result.trace
+    times_all = [rr.TimeColumn("time", duration=tr["t"]),
+                 rr.TimeColumn("sample", sequence=np.arange(len(tr["t"])))]
+    err = np.linalg.norm(tr["com_measured"][:, :2] - tr["com"], axis=1)
+    rec.send_columns("plots/body/com_error", indexes=times_all,
+                     columns=rr.Scalars.columns(scalars=err))
+    rec.send_columns("plots/body/zmp_x", indexes=times_all,
+                     columns=rr.Scalars.columns(scalars=tr["zmp_measured"][:, 0]))
+    rec.send_columns("plots/body/planned_cop_x", indexes=times_all,
+                     columns=rr.Scalars.columns(scalars=tr["cop"][:, 0]))
+    rec.send_columns("world/robot/com_measured", indexes=times_all, columns=rr.Points3D.columns(
+        positions=tr["com_measured"], radii=np.full(len(tr["t"]), 0.03)))
+    t_q, qs = body.robot_frames()
+    if not len(t_q):
+        return
+    model = body.pin.model
+    visual = body.pin.visual_model()
+    data = model.createData()
+    vdata = pin.GeometryData(visual)
+    placements = np.zeros((len(t_q), visual.ngeoms, 7))
+    for i, q in enumerate(qs):
+        pin.forwardKinematics(model, data, q)
+        pin.updateGeometryPlacements(model, data, visual, vdata)
+        for g, oMg in enumerate(vdata.oMg):
+            placements[i, g, :3] = oMg.translation
+            placements[i, g, 3:] = pin.Quaternion(oMg.rotation).coeffs()  # x, y, z, w
+    times = [rr.TimeColumn("time", duration=t_q)]
+    for g, geom in enumerate(visual.geometryObjects):
+        entity = f"world/humanoid/{geom.name}"
+        if os.path.exists(geom.meshPath):
+            rec.log(entity, rr.Asset3D(path=geom.meshPath), static=True)
+        rec.send_columns(entity, indexes=times, columns=rr.Transform3D.columns(
+            translation=placements[:, g, :3], quaternion=placements[:, g, 3:]))

@@ -1,0 +1,187 @@
+"""``crowdwalk validate``: do reduced-model verdicts hold on the full body?
+
+A stratified sample of a study's scenarios (every M and Z, with and without uncertainty,
+collided and not; strata visited round-robin in an order drawn from a fixed seed) is re-run
+as full-body episodes on the "talos" profile. Each full-body episode carries its own
+reduced-model verdict of the same plans, so the comparison is plan against body. Verdicts go
+in the table ``fullbody`` of the same database, keyed by the study's ``episode_id``, and the
+validation resumes like a sweep. Disagreements keep their trace (``.npz``) under
+``recordings_dir``.
+"""
+
+from __future__ import annotations
+
+import json
+import traceback
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from sims.store import Store
+
+SAMPLE_SEED = 20190704
+FULLBODY_COLUMNS: dict[str, str] = {
+    "M": "INTEGER", "Z": "INTEGER", "seed": "INTEGER", "pos_unc": "REAL", "vel_unc": "REAL",
+    "phase": "INTEGER", "profile": "TEXT", "duration": "REAL",
+    "fell": "INTEGER", "fall_time": "REAL", "fall_reason": "TEXT", "diverged": "INTEGER",
+    "pedestrian_contact_time": "REAL", "pedestrian_contact_bodies": "TEXT",
+    "com_error_max": "REAL", "com_error_median": "REAL", "zmp_outside_ratio": "REAL",
+    "zmp_margin_min": "REAL", "stance_tilt_max": "REAL", "foot_slip_max": "REAL",
+    "realtime_factor": "REAL", "collided": "INTEGER", "collision_time": "REAL",
+    "at_rest_at_collision": "INTEGER", "speed_at_collision": "REAL", "min_distance": "REAL",
+    "reduced_collided": "INTEGER", "reduced_collision_time": "REAL",
+    "reduced_at_rest_at_collision": "INTEGER", "reduced_min_distance": "REAL",
+    "paper_collided": "INTEGER", "recording": "TEXT", "wall_s": "REAL", "version": "TEXT",
+}
+SCENARIO = ("M", "Z", "seed", "pos_unc", "vel_unc", "phase", "duration")
+
+
+def stratified_sample(rows: list[dict], size: int | None, seed: int = SAMPLE_SEED) -> list[dict]:
+    """Up to ``size`` rows (all when None), spread over the strata (M, Z, uncertain, collided)."""
+    strata: dict[tuple, list[dict]] = defaultdict(list)
+    for r in sorted(rows, key=lambda r: r["episode_id"]):
+        uncertain = (r["pos_unc"] or 0) > 0 or (r["vel_unc"] or 0) > 0
+        strata[(r["M"], r["Z"], uncertain, bool(r["collided"]))].append(r)
+    rng = np.random.default_rng(seed)
+    keys = sorted(strata)
+    order = [keys[i] for i in rng.permutation(len(keys))]
+    for k in order:
+        members = strata[k]
+        strata[k] = [members[i] for i in rng.permutation(len(members))]
+    total = sum(len(v) for v in strata.values())
+    size = total if size is None else min(size, total)
+    picked: list[dict] = []
+    depth = 0
+    while len(picked) < size:
+        for k in order:
+            if depth < len(strata[k]) and len(picked) < size:
+                picked.append(strata[k][depth])
+        depth += 1
+    return picked
+
+
+def run_fullbody_batch(jobs: list[dict]) -> list[dict]:
+    """Worker side: full-body episodes of study scenarios; never raises."""
+    import time
+
+    from sims.episode import EpisodeConfig, run_episode, version
+    from sims.files import write_npz
+    from sims.fullbody import full_body
+
+    out = []
+    for job in jobs:
+        scenario = {k: job[k] for k in SCENARIO}
+        row = {"episode_id": job["episode_id"], **scenario, "profile": "talos",
+               "paper_collided": job["paper_collided"], "finished_at": time.time()}
+        try:
+            config = EpisodeConfig(profile="talos", **scenario)
+            result = run_episode(config, body=full_body(config))
+            s = result.summary
+            reduced = s["reduced"]
+            row.update({k: s[k] for k in FULLBODY_COLUMNS if k in s and k not in scenario})
+            row.update({f"reduced_{k}": reduced[k] for k in reduced})
+            row["pedestrian_contact_bodies"] = json.dumps(s["pedestrian_contact_bodies"])
+            row["version"] = version()
+            if disagreement(row) is not None:
+                path = Path(job["recordings_dir"]) / f"{job['episode_id']}.npz"
+                path.parent.mkdir(parents=True, exist_ok=True)
+                write_npz(path, result.trace)
+                row["recording"] = str(path)
+            row.update(status="done", error=None)
+        except Exception as e:
+            row.update(status="failed", error=f"{type(e).__name__}: {e}\n"
+                                              f"{traceback.format_exc(limit=3)}")
+        out.append(row)
+    return out
+
+
+def disagreement(row: dict) -> str | None:
+    """The kind of disagreement between the reduced verdict and the body, if any."""
+    reduced_ok = not row["reduced_collided"]
+    contact = row["pedestrian_contact_time"] is not None
+    fell = bool(row["fell"]) or bool(row["diverged"])
+    if fell and contact and (row["fall_time"] or 0) >= row["pedestrian_contact_time"]:
+        return "fell after a pedestrian contact"
+    if fell:
+        return "fell on its own"
+    if contact and reduced_ok:
+        return "contact while the reduced model said collision-free"
+    return None
+
+
+def run_validation(db: str | Path, sample: int | None, executor_factory, quiet: bool = False,
+                   recordings_dir: str | Path = "logs/validate") -> dict:
+    from sims.sweep import run_jobs
+
+    with Store(db) as study:
+        rows = study.rows("done")
+    if not rows:
+        raise ValueError(f"--db: no finished episodes in {str(db)!r}")
+    picked = stratified_sample(rows, sample)
+    jobs = [(r["episode_id"], {**{k: r[k] for k in SCENARIO}, "episode_id": r["episode_id"],
+                               "paper_collided": bool(r["collided"]),
+                               "recordings_dir": str(recordings_dir)})
+            for r in picked]
+    with Store(db, table="fullbody", columns=FULLBODY_COLUMNS) as store:
+        return run_jobs(jobs, store, run_fullbody_batch, executor_factory, batch_size=1,
+                        quiet=quiet)
+
+
+def agreement_report(db: str | Path) -> str:
+    """Markdown: agreement per (M, Z), the disagreements, and talos against paper verdicts."""
+    from sims.store import tables
+
+    if "fullbody" not in tables(db):
+        return ""
+    with Store(db, table="fullbody", columns=FULLBODY_COLUMNS) as store:
+        rows = store.rows("done")
+    if not rows:
+        return ""
+    cells: dict[tuple, list[int]] = defaultdict(lambda: [0, 0, 0])
+    listed = []
+    for r in rows:
+        c = cells[(r["M"], r["Z"])]
+        c[0] += 1
+        safe = not r["reduced_collided"]
+        body_ok = not r["fell"] and not r["diverged"] and r["pedestrian_contact_time"] is None
+        c[1] += safe
+        c[2] += safe and body_ok
+        kind = disagreement(r)
+        if kind is not None:
+            listed.append((r, kind))
+    zs = sorted({k[1] for k in cells})
+    lines = ["## Full-body validation (talos profile)", "",
+             "Per cell: episodes whose reduced verdict was collision-free and balanced, and how "
+             "many of those the body walked with no fall and no pedestrian contact (of all the "
+             "validated episodes of the cell).", "",
+             "| M | " + " | ".join(f"Z = {z}" for z in zs) + " |",
+             "|" + " --- |" * (len(zs) + 1)]
+    for m in sorted({k[0] for k in cells}):
+        texts = []
+        for z in zs:
+            c = cells.get((m, z))
+            texts.append("" if c is None else f"{c[2]}/{c[1]} agree ({c[0]} run)")
+        lines.append(f"| {m} | " + " | ".join(texts) + " |")
+    lines += ["", "### Disagreements", ""]
+    if listed:
+        lines += ["| M | Z | seed | pos_unc | vel_unc | kind | fall / contact [s] | recording |",
+                  "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+        for r, kind in sorted(listed, key=lambda x: (x[0]["M"], x[0]["Z"], x[0]["seed"])):
+            times = f"{_t(r['fall_time'])} / {_t(r['pedestrian_contact_time'])}"
+            lines.append(f"| {r['M']} | {r['Z']} | {r['seed']} | {r['pos_unc']:g} | "
+                         f"{r['vel_unc']:g} | {kind} | {times} | {r['recording'] or ''} |")
+    else:
+        lines.append("None.")
+    differ = sum(bool(r["reduced_collided"]) != bool(r["paper_collided"]) for r in rows)
+    t_only = sum(bool(r["reduced_collided"]) and not r["paper_collided"] for r in rows)
+    p_only = sum(bool(r["paper_collided"]) and not r["reduced_collided"] for r in rows)
+    lines += ["", "### Reduced verdicts: talos against paper profile", "",
+              "| scenarios | different verdicts | collided only with talos | only with paper |",
+              "| --- | --- | --- | --- |",
+              f"| {len(rows)} | {differ} | {t_only} | {p_only} |", ""]
+    return "\n".join(lines)
+
+
+def _t(value) -> str:
+    return "-" if value is None else f"{value:.2f}"

@@ -1,0 +1,78 @@
+"""Rerun recordings, read back with rerun's own API."""
+
+import numpy as np
+import pytest
+from rerun.chunk import RrdReader
+
+from sims.crowd import wall
+from sims.episode import EpisodeConfig, run_episode
+from sims.recording import EpisodeRecorder, write
+
+REDUCED_ENTITIES = {
+    "/world/robot/com", "/world/robot/cop", "/world/robot/capture_point", "/world/robot/fov",
+    "/world/footsteps/executed", "/world/footsteps/planned", "/world/plan/com",
+    "/world/plan/cop", "/world/crowd/true", "/world/crowd/perceived",
+    "/world/crowd/uncertainty", "/world/crowd/constraints", "/plots/distance/nearest",
+    "/plots/speed/com", "/plots/replan/ms", "/plots/replan/newton",
+}
+
+
+def _read(path) -> dict[str, list]:
+    chunks: dict[str, list] = {}
+    for chunk in RrdReader(str(path)).stream().to_chunks():
+        chunks.setdefault(chunk.entity_path, []).append(chunk.to_record_batch())
+    return chunks
+
+
+def _column(batches, name) -> list:
+    return [v for rb in batches if name in rb.schema.names
+            for v in rb.column(name).to_pylist()]
+
+
+def _record(tmp_path, config, crowd=None, body=None):
+    rec = EpisodeRecorder()
+    holder = []
+
+    def make(c):
+        holder.append(body(c))
+        return holder[0]
+
+    result = run_episode(config, crowd=crowd, observer=rec, body=make if body else None)
+    path = tmp_path / "ep.rrd"
+    write(path, result, rec, holder[0] if holder else None)
+    return result, _read(path), path
+
+
+@pytest.mark.parametrize("collides", [True, False])
+def test_reduced_recording(tmp_path, collides) -> None:
+    config = EpisodeConfig(M=4, Z=11 if collides else 16, seed=2, duration=12.0)
+    crowd = wall(11, 8.0, 0.8, -1.0) if collides else None
+    result, chunks, path = _record(tmp_path, config, crowd)
+    assert result.summary["collided"] is collides
+    assert REDUCED_ENTITIES <= set(chunks)
+    com = np.array(_column(chunks["/world/robot/com"], "Points3D:positions")).reshape(-1, 3)
+    np.testing.assert_allclose(com[:, :2], result.trace["com"], atol=1e-6)  # float32 in rrd
+    samples = _column(chunks["/world/robot/com"], "sample")
+    assert samples == list(range(len(result.trace["t"])))
+    texts = [t for row in _column(chunks.get("/events", []), "TextLog:text") for t in row]
+    assert any("collision" in t for t in texts) is collides
+    assert path.stat().st_size < 5e6
+
+
+@pytest.mark.fullbody
+def test_fullbody_recording(tmp_path) -> None:
+    from planner import profile
+    from sims.fullbody import PhysicsBody
+
+    config = EpisodeConfig(M=4, Z=4, seed=1, duration=3.0, profile="talos")
+    result, chunks, _ = _record(tmp_path, config,
+                                body=lambda c: PhysicsBody(profile("talos"), c, 0.1))
+    humanoid = [e for e in chunks if e.startswith("/world/humanoid/")]
+    assert len(humanoid) > 30
+    tf = chunks["/world/humanoid/base_link_0"]
+    assert len(_column(tf, "Transform3D:translation")) == 3.0 * 50  # 50 Hz
+    assert {"/plots/body/com_error", "/plots/body/zmp_x", "/plots/body/planned_cop_x",
+            "/world/robot/com_measured"} <= set(chunks)
+    measured = np.array(_column(chunks["/world/robot/com_measured"],
+                                "Points3D:positions")).reshape(-1, 3)
+    np.testing.assert_allclose(measured, result.trace["com_measured"], atol=1e-5)

@@ -1,0 +1,63 @@
+"""``crowdwalk validate`` on a two-scenario study, and its report."""
+
+import json
+import sqlite3
+import subprocess
+import sys
+
+import pytest
+
+from sims.validate import disagreement, stratified_sample
+
+pytestmark = pytest.mark.fullbody
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "sims.cli", *args], capture_output=True,
+                          text=True, check=True, timeout=900)
+
+
+def test_validate_a_two_scenario_study(tmp_path) -> None:
+    db = tmp_path / "study.sqlite"
+    _cli("sweep", "--M", "4", "--Z", "8,16", "--crowds", "1", "--duration", "5", "--db",
+         str(db), "--quiet")
+    out = json.loads(_cli("validate", "--db", str(db), "--sample", "all", "--workers", "2",
+                          "--recordings", str(tmp_path / "rec"), "--quiet").stdout)
+    assert out["ran"] == 2 and out["failed"] == 0
+    con = sqlite3.connect(db)
+    con.row_factory = sqlite3.Row
+    study = {r["episode_id"]: dict(r) for r in con.execute("SELECT * FROM episodes")}
+    body = {r["episode_id"]: dict(r) for r in con.execute("SELECT * FROM fullbody")}
+    con.close()
+    assert set(body) == set(study)
+    for eid, row in body.items():
+        assert row["status"] == "done" and row["profile"] == "talos"
+        assert (row["M"], row["Z"], row["seed"]) == (study[eid]["M"], study[eid]["Z"],
+                                                     study[eid]["seed"])
+        assert row["paper_collided"] == study[eid]["collided"]
+        assert row["fell"] in (0, 1) and row["realtime_factor"] > 0
+        assert (row["recording"] is not None) == (disagreement(row) is not None)
+    again = json.loads(_cli("validate", "--db", str(db), "--sample", "all", "--quiet").stdout)
+    assert again["ran"] == 0 and again["rows"] == 2  # resumable, nothing duplicated
+    report = _cli("report", "--db", str(db)).stdout
+    assert "Full-body validation" in report and "talos against paper" in report
+    agree = sum(1 for r in body.values() if not r["reduced_collided"] and not r["fell"]
+                and not r["diverged"] and r["pedestrian_contact_time"] is None)
+    safe = sum(1 for r in body.values() if not r["reduced_collided"])
+    cells = [ln for ln in report.splitlines() if ln.startswith("| 4 |") and "agree" in ln]
+    assert len(cells) == 1
+    counted = [int(t.split("/")[0]) for t in cells[0].split("|")[2:-1] if "agree" in t]
+    totals = [int(t.split("/")[1].split()[0]) for t in cells[0].split("|")[2:-1] if "agree" in t]
+    assert sum(counted) == agree and sum(totals) == safe
+
+
+def test_stratified_sample_spans_the_strata() -> None:
+    rows = [{"episode_id": f"{m}{z}{s}{c}", "M": m, "Z": z, "pos_unc": p, "vel_unc": 0.0,
+             "collided": c, "seed": s}
+            for m in (1, 8) for z in (8, 32) for p in (0.0, 0.3) for c in (0, 1)
+            for s in range(5)]
+    picked = stratified_sample(rows, 16)
+    strata = {(r["M"], r["Z"], r["pos_unc"] > 0, r["collided"]) for r in picked}
+    assert len(picked) == 16 and len(strata) == 16
+    assert stratified_sample(rows, 16) == picked  # a fixed seed
+    assert len(stratified_sample(rows, None)) == len(rows)

@@ -25,7 +25,8 @@ class PedestrianShape:
 
 
 PEDESTRIAN = PedestrianShape()
-PARKED_M = (0.0, 1e3)  # where pedestrians of a model wait when not used [m]
+PARKED_M = (-20.0, 0.0)  # where pedestrians wait before the crowd places them [m]; a
+# far-away park (1 km) would inflate the model extent and break the renderer's depth range
 
 
 def add_pedestrians(spec: mujoco.MjSpec, count: int, bits: tuple[int, int],

@@ -66,6 +66,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--backend", default="local", choices=["local", "ray"])
     sw.add_argument("--address", default=None, help="Ray cluster address (default: local)")
     sw.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    sw.add_argument("--rerun-every", type=int, default=None, metavar="K",
+                    help="record every K-th episode, and every one that collided")
+    sw.add_argument("--recordings", default="logs/recordings", help="folder for recordings")
 
     va = sub.add_parser("validate", help="full-body re-runs of a sample of a study's episodes")
     va.add_argument("--db", default="logs/study.sqlite", help="a study's results database")
@@ -167,10 +170,14 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         factory = executor_factory(args.backend, args.workers, args.address)
         if not Path(args.db).exists():
             check_writable(args.db, "--db")
+        if args.rerun_every is not None and args.rerun_every < 1:
+            raise ValueError(f"--rerun-every: expected an integer >= 1, "
+                             f"received {args.rerun_every!r}")
     except ValueError as e:
         raise BadInput(f"crowdwalk sweep: {_as_option(str(e))}") from None
     configs = grid.configs()
-    result = run_sweep(configs, args.db, factory, quiet=args.quiet)
+    result = run_sweep(configs, args.db, factory, quiet=args.quiet,
+                       rerun_every=args.rerun_every, recordings_dir=args.recordings)
     print(json.dumps(result))
     return 0
 

@@ -27,7 +27,7 @@ SUMMARY_COLUMNS: dict[str, str] = {
 }
 EXTRA_COLUMNS: dict[str, str] = {
     "status": "TEXT NOT NULL", "error": "TEXT", "finished_at": "REAL", "config": "TEXT",
-    "step_region": "TEXT",
+    "step_region": "TEXT", "recording": "TEXT",
 }
 
 

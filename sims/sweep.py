@@ -77,14 +77,35 @@ def _config_key(config: EpisodeConfig) -> str:
 
 
 def run_batch(configs: list[dict]) -> list[dict]:
-    """Worker side: run episodes given as dicts of ``EpisodeConfig`` fields; never raises."""
+    """Worker side: run episodes given as dicts of ``EpisodeConfig`` fields; never raises.
+
+    A payload may carry ``rerun_every`` K, ``index`` and ``recordings_dir``: every K-th
+    episode, and every one that collided, is then recorded to ``recordings_dir/ID.rrd``.
+    """
     out = []
-    for fields in configs:
+    for payload in configs:
+        fields = {k: v for k, v in payload.items()
+                  if k not in ("rerun_every", "index", "recordings_dir")}
         config = EpisodeConfig(**fields)
         cj = config.to_json()
         eid = episode_id(cj)
         try:
-            summary = run_episode(config).summary
+            every = payload.get("rerun_every")
+            recorder = None
+            if every:
+                from sims.recording import EpisodeRecorder
+
+                recorder = EpisodeRecorder()
+            result = run_episode(config, observer=recorder)
+            summary = result.summary
+            if every and (payload["index"] % every == 0 or summary["collided"]):
+                from sims.recording import write
+
+                path = Path(payload["recordings_dir"]) / f"{eid}.rrd"
+                path.parent.mkdir(parents=True, exist_ok=True)
+                write(path, result, recorder, None, config.settings.sample_s,
+                      config.settings.perception_range_m)
+                summary = {**summary, "recording": str(path)}
             region = json.dumps(asdict(planner.profile(config.profile).step_region),
                                 sort_keys=True)
             out.append(done_row(eid, summary, cj, region))
@@ -177,8 +198,12 @@ def run_jobs(jobs: list[tuple[str, dict]], store: Store, worker: Callable[[list[
 
 def run_sweep(grid_configs: list[EpisodeConfig], db: str | Path,
               executor_factory: Callable[[], Executor], batch_size: int = 8,
-              quiet: bool = False) -> dict:
+              quiet: bool = False, rerun_every: int | None = None,
+              recordings_dir: str | Path = "logs/recordings") -> dict:
     """Run every episode not yet done in ``db``; returns counts."""
-    jobs = [(episode_id(_config_key(c)), _fields(c)) for c in grid_configs]
+    extra = ({"rerun_every": rerun_every, "recordings_dir": str(recordings_dir)}
+             if rerun_every else {})
+    jobs = [(episode_id(_config_key(c)), {**_fields(c), **extra, "index": i} if extra
+             else _fields(c)) for i, c in enumerate(grid_configs)]
     with Store(db) as store:
         return run_jobs(jobs, store, run_batch, executor_factory, batch_size, quiet)

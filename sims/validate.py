@@ -5,7 +5,7 @@ collided and not; strata visited round-robin in an order drawn from a fixed seed
 as full-body episodes on the "talos" profile. Each full-body episode carries its own
 reduced-model verdict of the same plans, so the comparison is plan against body. Verdicts go
 in the table ``fullbody`` of the same database, keyed by the study's ``episode_id``, and the
-validation resumes like a sweep. Disagreements keep their trace (``.npz``) under
+validation resumes like a sweep. Every disagreement is recorded (``.rrd``) under
 ``recordings_dir``.
 """
 
@@ -66,8 +66,8 @@ def run_fullbody_batch(jobs: list[dict]) -> list[dict]:
     import time
 
     from sims.episode import EpisodeConfig, run_episode, version
-    from sims.files import write_npz
     from sims.fullbody import full_body
+    from sims.recording import EpisodeRecorder, write
 
     out = []
     for job in jobs:
@@ -76,17 +76,22 @@ def run_fullbody_batch(jobs: list[dict]) -> list[dict]:
                "paper_collided": job["paper_collided"], "finished_at": time.time()}
         try:
             config = EpisodeConfig(profile="talos", **scenario)
-            result = run_episode(config, body=full_body(config))
+            make, bodies = full_body(config), []
+            recorder = EpisodeRecorder()
+            result = run_episode(config, observer=recorder,
+                                 body=lambda crowd, make=make: bodies.append(make(crowd))
+                                 or bodies[0])
             s = result.summary
             reduced = s["reduced"]
             row.update({k: s[k] for k in FULLBODY_COLUMNS if k in s and k not in scenario})
             row.update({f"reduced_{k}": reduced[k] for k in reduced})
             row["pedestrian_contact_bodies"] = json.dumps(s["pedestrian_contact_bodies"])
             row["version"] = version()
-            if disagreement(row) is not None:
-                path = Path(job["recordings_dir"]) / f"{job['episode_id']}.npz"
+            if disagreement(row) is not None:  # always recorded
+                path = Path(job["recordings_dir"]) / f"{job['episode_id']}.rrd"
                 path.parent.mkdir(parents=True, exist_ok=True)
-                write_npz(path, result.trace)
+                write(path, result, recorder, bodies[0], config.settings.sample_s,
+                      config.settings.perception_range_m)
                 row["recording"] = str(path)
             row.update(status="done", error=None)
         except Exception as e:

@@ -76,3 +76,29 @@ def test_fullbody_recording(tmp_path) -> None:
     measured = np.array(_column(chunks["/world/robot/com_measured"],
                                 "Points3D:positions")).reshape(-1, 3)
     np.testing.assert_allclose(measured, result.trace["com_measured"], atol=1e-5)
+
+
+def test_sweep_records_every_kth_and_every_collision(tmp_path) -> None:
+    import sqlite3
+    from concurrent.futures import ThreadPoolExecutor
+
+    from sims.sweep import Grid, run_sweep
+
+    grid = Grid(M=[4, 8], Z=[16], pos_unc=[0.0], vel_unc=[0.0], phase=[0], crowds=3,
+                duration=10.0)
+    db, rec = tmp_path / "s.sqlite", tmp_path / "rec"
+    run_sweep(grid.configs(), db, lambda: ThreadPoolExecutor(1), quiet=True, rerun_every=4,
+              recordings_dir=rec)
+    con = sqlite3.connect(db)
+    rows = con.execute("SELECT episode_id, collided, recording FROM episodes").fetchall()
+    con.close()
+    order = {c.to_json(): i for i, c in enumerate(grid.configs())}
+    from sims.store import episode_id
+
+    index = {episode_id(k): i for k, i in order.items()}
+    for eid, collided, recording in rows:
+        expected = index[eid] % 4 == 0 or bool(collided)
+        assert (recording is not None) == expected
+        if recording:
+            assert "/world/robot/com" in _read(recording)
+    assert len(list(rec.iterdir())) == sum(r[2] is not None for r in rows)

@@ -218,21 +218,17 @@ def _cmd_episode(args: argparse.Namespace) -> int:
         from sims.recording import EpisodeRecorder
 
         recorder = EpisodeRecorder()
-    holder: list = []
     if body is not None:
-        make = body
+        from sims.fullbody import BodyKeeper
 
-        def body(crowd, make=make):  # keep the body: the recording draws it
-            holder.append(make(crowd))
-            return holder[0]
-
+        body = BodyKeeper(body)  # the recording draws the body
     result = run_episode(config, body=body, observer=recorder)
     if args.trace:
         write_npz(args.trace, result.trace)
     if recorder is not None:
         from sims.recording import write
 
-        write(args.rerun, result, recorder, holder[0] if holder else None,
+        write(args.rerun, result, recorder, body.body if body is not None else None,
               config.settings.sample_s, config.settings.perception_range_m)
     if args.json:
         print(json.dumps(result.summary))

@@ -346,6 +346,19 @@ def full_body(config, stabilizer: bool = True, settings: FullBodySettings | None
     return lambda crowd: PhysicsBody(prof, crowd, config.settings.sample_s, s)
 
 
+class BodyKeeper:
+    """A ``body`` factory for ``run_episode`` that keeps the body it built (recordings and
+    pictures draw it after the episode)."""
+
+    def __init__(self, make) -> None:
+        self.make = make
+        self.body: PhysicsBody | None = None
+
+    def __call__(self, crowd: Crowd) -> PhysicsBody:
+        self.body = self.make(crowd)
+        return self.body
+
+
 @dataclass
 class _BodyLog:
     com_measured: list = field(default_factory=list)

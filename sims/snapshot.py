@@ -12,6 +12,7 @@ sigma(t) disc at the end of the horizon.
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 
 import mujoco
@@ -65,14 +66,12 @@ def render(seed: int, time_s: float, out: str, width: int = 1280, height: int = 
     from PIL import Image  # matplotlib's dependency, installed with the report extra
 
     from sims.episode import EpisodeConfig, run_episode
-    from sims.fullbody import full_body
+    from sims.fullbody import BodyKeeper, full_body
 
     config = EpisodeConfig(M=M, Z=Z, seed=seed, profile="talos", duration=time_s + 0.1)
-    bodies, recorder = [], EpisodeRecorder()
-    make = full_body(config)
-    result = run_episode(config, observer=recorder,
-                         body=lambda crowd: bodies.append(make(crowd)) or bodies[0])
-    body, tr = bodies[0], result.trace
+    keeper, recorder = BodyKeeper(full_body(config)), EpisodeRecorder()
+    result = run_episode(config, observer=recorder, body=keeper)
+    body, tr = keeper.body, result.trace
     k = min(round(time_s / 0.1), len(tr["t"]) - 1)
     m = _lit_model(body.mj.desc, Z, width, height)
     d = mujoco.MjData(m)
@@ -94,13 +93,13 @@ def render(seed: int, time_s: float, out: str, width: int = 1280, height: int = 
         _geom(scene, mujoco.mjtGeom.mjGEOM_BOX, [*half[side], 0.002],
               [*tr["support"][j], 0.003], colours[side])
     path = np.column_stack((tr["com"][: k + 1], np.full(k + 1, 0.01)))
-    for a, b in zip(path[:-1], path[1:], strict=True):
+    for a, b in itertools.pairwise(path):
         _line(scene, a, b, 0.012, (0.1, 0.1, 0.1, 1.0))
     replan = next((r for r in reversed(recorder.replans) if r.k <= k and r.plan_com is not None),
                   None)
     if replan is not None:
         plan = np.column_stack((replan.plan_com, np.full(len(replan.plan_com), 0.015)))
-        for a, b in zip(plan[:-1], plan[1:], strict=True):
+        for a, b in itertools.pairwise(plan):
             _line(scene, a, b, 0.008, (0.0, 0.0, 0.0, 0.6))
         if replan.predicted is not None:
             for p, sigma in zip(replan.predicted[:, -1], np.broadcast_to(
@@ -108,7 +107,7 @@ def render(seed: int, time_s: float, out: str, width: int = 1280, height: int = 
                 _geom(scene, mujoco.mjtGeom.mjGEOM_CYLINDER, [sigma, 0.001, 0],
                       [p[0], p[1], 0.002], (0.95, 0.55, 0.2, 0.25))
     fov = tr["com"][k] + 4.0 * CIRCLE[:, :2]
-    for a, b in zip(fov[:-1], fov[1:], strict=True):
+    for a, b in itertools.pairwise(fov):
         _line(scene, [*a, 0.01], [*b, 0.01], 0.01, (0.3, 0.6, 0.3, 0.8))
     Image.fromarray(renderer.render()).save(out)
     renderer.close()

@@ -66,7 +66,7 @@ def run_fullbody_batch(jobs: list[dict]) -> list[dict]:
     import time
 
     from sims.episode import EpisodeConfig, run_episode, version
-    from sims.fullbody import full_body
+    from sims.fullbody import BodyKeeper, full_body
     from sims.recording import EpisodeRecorder, write
 
     out = []
@@ -76,11 +76,8 @@ def run_fullbody_batch(jobs: list[dict]) -> list[dict]:
                "paper_collided": job["paper_collided"], "finished_at": time.time()}
         try:
             config = EpisodeConfig(profile="talos", **scenario)
-            make, bodies = full_body(config), []
-            recorder = EpisodeRecorder()
-            result = run_episode(config, observer=recorder,
-                                 body=lambda crowd, make=make: bodies.append(make(crowd))
-                                 or bodies[0])
+            keeper, recorder = BodyKeeper(full_body(config)), EpisodeRecorder()
+            result = run_episode(config, observer=recorder, body=keeper)
             s = result.summary
             reduced = s["reduced"]
             row.update({k: s[k] for k in FULLBODY_COLUMNS if k in s and k not in scenario})
@@ -90,7 +87,7 @@ def run_fullbody_batch(jobs: list[dict]) -> list[dict]:
             if disagreement(row) is not None:  # always recorded
                 path = Path(job["recordings_dir"]) / f"{job['episode_id']}.rrd"
                 path.parent.mkdir(parents=True, exist_ok=True)
-                write(path, result, recorder, bodies[0], config.settings.sample_s,
+                write(path, result, recorder, keeper.body, config.settings.sample_s,
                       config.settings.perception_range_m)
                 row["recording"] = str(path)
             row.update(status="done", error=None)

@@ -30,16 +30,13 @@ def _column(batches, name) -> list:
 
 
 def _record(tmp_path, config, crowd=None, body=None):
+    from sims.fullbody import BodyKeeper
+
     rec = EpisodeRecorder()
-    holder = []
-
-    def make(c):
-        holder.append(body(c))
-        return holder[0]
-
-    result = run_episode(config, crowd=crowd, observer=rec, body=make if body else None)
+    keeper = BodyKeeper(body) if body else None
+    result = run_episode(config, crowd=crowd, observer=rec, body=keeper)
     path = tmp_path / "ep.rrd"
-    write(path, result, rec, holder[0] if holder else None)
+    write(path, result, rec, keeper.body if keeper else None)
     return result, _read(path), path
 
 

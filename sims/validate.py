@@ -32,7 +32,7 @@ FULLBODY_COLUMNS: dict[str, str] = {
     "at_rest_at_collision": "INTEGER", "speed_at_collision": "REAL", "min_distance": "REAL",
     "reduced_collided": "INTEGER", "reduced_collision_time": "REAL",
     "reduced_at_rest_at_collision": "INTEGER", "reduced_min_distance": "REAL",
-    "paper_collided": "INTEGER", "recording": "TEXT", "wall_s": "REAL", "version": "TEXT",
+    "study_profile": "TEXT", "study_collided": "INTEGER", "recording": "TEXT", "wall_s": "REAL", "version": "TEXT",
 }
 SCENARIO = ("M", "Z", "seed", "pos_unc", "vel_unc", "phase", "duration")
 
@@ -73,7 +73,8 @@ def run_fullbody_batch(jobs: list[dict]) -> list[dict]:
     for job in jobs:
         scenario = {k: job[k] for k in SCENARIO}
         row = {"episode_id": job["episode_id"], **scenario, "profile": "talos",
-               "paper_collided": job["paper_collided"], "finished_at": time.time()}
+               "study_profile": job["study_profile"], "study_collided": job["study_collided"],
+               "finished_at": time.time()}
         try:
             config = EpisodeConfig(profile="talos", **scenario)
             keeper, recorder = BodyKeeper(full_body(config)), EpisodeRecorder()
@@ -122,7 +123,8 @@ def run_validation(db: str | Path, sample: int | None, executor_factory, quiet: 
         raise ValueError(f"--db: no finished episodes in {str(db)!r}")
     picked = stratified_sample(rows, sample)
     jobs = [(r["episode_id"], {**{k: r[k] for k in SCENARIO}, "episode_id": r["episode_id"],
-                               "paper_collided": bool(r["collided"]),
+                               "study_collided": bool(r["collided"]),
+                               "study_profile": r["profile"],
                                "recordings_dir": str(recordings_dir)})
             for r in picked]
     with Store(db, table="fullbody", columns=FULLBODY_COLUMNS) as store:
@@ -131,7 +133,8 @@ def run_validation(db: str | Path, sample: int | None, executor_factory, quiet: 
 
 
 def agreement_report(db: str | Path) -> str:
-    """Markdown: agreement per (M, Z), the disagreements, and talos against paper verdicts."""
+    """Markdown: agreement per (M, Z), the disagreements, and talos against the study's
+    profile (paper, for the paper study) on the same scenarios."""
     from sims.store import tables
 
     if "fullbody" not in tables(db):
@@ -175,11 +178,13 @@ def agreement_report(db: str | Path) -> str:
                          f"{r['vel_unc']:g} | {kind} | {times} | {r['recording'] or ''} |")
     else:
         lines.append("None.")
-    differ = sum(bool(r["reduced_collided"]) != bool(r["paper_collided"]) for r in rows)
-    t_only = sum(bool(r["reduced_collided"]) and not r["paper_collided"] for r in rows)
-    p_only = sum(bool(r["paper_collided"]) and not r["reduced_collided"] for r in rows)
-    lines += ["", "### Reduced verdicts: talos against paper profile", "",
-              "| scenarios | different verdicts | collided only with talos | only with paper |",
+    differ = sum(bool(r["reduced_collided"]) != bool(r["study_collided"]) for r in rows)
+    t_only = sum(bool(r["reduced_collided"]) and not r["study_collided"] for r in rows)
+    p_only = sum(bool(r["study_collided"]) and not r["reduced_collided"] for r in rows)
+    study = ", ".join(sorted({r["study_profile"] for r in rows}))
+    lines += ["", f"### Reduced verdicts: talos against the study's profile ({study})", "",
+              "| scenarios | different verdicts | collided only with talos | "
+              f"only with {study} |",
               "| --- | --- | --- | --- |",
               f"| {len(rows)} | {differ} | {t_only} | {p_only} |", ""]
     return "\n".join(lines)

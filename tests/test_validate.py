@@ -34,13 +34,14 @@ def test_validate_a_two_scenario_study(tmp_path) -> None:
         assert row["status"] == "done" and row["profile"] == "talos"
         assert (row["M"], row["Z"], row["seed"]) == (study[eid]["M"], study[eid]["Z"],
                                                      study[eid]["seed"])
-        assert row["paper_collided"] == study[eid]["collided"]
+        assert row["study_collided"] == study[eid]["collided"]
+        assert row["study_profile"] == "paper"
         assert row["fell"] in (0, 1) and row["realtime_factor"] > 0
         assert (row["recording"] is not None) == (disagreement(row) is not None)
     again = json.loads(_cli("validate", "--db", str(db), "--sample", "all", "--quiet").stdout)
     assert again["ran"] == 0 and again["rows"] == 2  # resumable, nothing duplicated
     report = _cli("report", "--db", str(db)).stdout
-    assert "Full-body validation" in report and "talos against paper" in report
+    assert "Full-body validation" in report and "talos against the study's profile (paper)" in report
     agree = sum(1 for r in body.values() if not r["reduced_collided"] and not r["fell"]
                 and not r["diverged"] and r["pedestrian_contact_time"] is None)
     safe = sum(1 for r in body.values() if not r["reduced_collided"])

@@ -29,6 +29,7 @@ from models.posture import walking_posture
 from planner.params import RobotProfile, StepRegion
 
 SOLE_MARGIN_M = (0.02, 0.01)
+TERMINAL_COP_HALF_M = (0.02, 0.02)
 STRETCH = 0.97
 
 
@@ -58,7 +59,7 @@ def derived_profile(desc: RobotDescription = TALOS) -> RobotProfile:
     return RobotProfile(name=desc.name, com_height_m=desc.walking_com_height_m,
                         foot_length_m=round(foot_l, 3), foot_width_m=round(foot_w, 3),
                         leg_stride_m=(round(stride_x, 3), round(stride_y, 3)),
-                        step_region=region)
+                        step_region=region, terminal_cop_half_m=TERMINAL_COP_HALF_M)
 
 
 def talos_profile() -> RobotProfile:

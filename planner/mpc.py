@@ -116,7 +116,8 @@ class WalkingMpc:
         self.lipm = Lipm(profile.omega, self.settings.sample_s)
         self.backend = backend or make_backend(self.settings.qp_backend, self.settings.qp_max_iter)
         self.objective = WalkingObjective(self.settings.weights)
-        self.inequalities = (CopInSupport(), ComReach(), StepInRegion())
+        self.inequalities = (CopInSupport(profile.terminal_cop_half_m), ComReach(),
+                             StepInRegion())
         self.capture = TerminalCapture(profile.omega)
         self.collision = CollisionAvoidance()
         self._predictions, self._cache = _structure_caches(profile, self.settings)

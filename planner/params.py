@@ -70,6 +70,9 @@ class RobotProfile:
     #: Half extents of the box around the support foot that holds the CoM (constraint (6)).
     leg_stride_m: tuple[float, float] = (0.24, 0.30)
     step_region: StepRegion = field(default_factory=StepRegion)
+    #: Half extents of the box around the last support's centre that holds the CoP at the
+    #: end of every plan (where the robot stands captured); None: the whole support.
+    terminal_cop_half_m: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         _require(self.com_height_m > 0, "com_height_m", "> 0", self.com_height_m)

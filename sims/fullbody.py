@@ -173,10 +173,11 @@ class PhysicsBody:
             self._stand(dt, c_ref - self._offset, feet, plan_at_rest)
             w1 = time.perf_counter()
             self._send(self.q_ik)
-            if self.crowd.size:
-                place(d, self.mj.pedestrian_mocap, self.crowd.at(t - dt))
             near = self.crowd.size and self._nearest_person_m < s.contact_scan_m
             for step in range(1, self.steps_per_tick + 1):
+                if self.crowd.size:  # the crowd moves with every physics step
+                    place(d, self.mj.pedestrian_mocap,
+                          self.crowd.at(t - dt + (step - 1) * m.opt.timestep))
                 mujoco.mj_step(m, d)
                 if near:
                     self._pedestrian_contacts(t - dt + step * m.opt.timestep)

@@ -87,7 +87,8 @@ def test_a_pedestrian_walking_into_the_standing_robot(tmp_path) -> None:
             first = r.trace["t"][k]
             break
     assert first is not None
-    assert first - 0.1 - 1e-9 <= s["pedestrian_contact_time"] <= first + 1e-9
+    # Reported within the sample in which the overlap first shows (+ one physics step).
+    assert first - 0.1 - 1e-9 <= s["pedestrian_contact_time"] <= first + 1e-3 + 1e-9
     # It stood (feet down: the plan is a final double support) until the contact.
     assert s["fall_time"] is None or s["fall_time"] > s["pedestrian_contact_time"]
     assert np.all(r.trace["support_side"] == 2)

@@ -15,7 +15,14 @@ from planner.layout import Layout
 
 
 class CopInSupport(Constraint):
+    """The CoP in its support at every sample; optionally, at the last sample, in a smaller
+    box around the support's centre (``RobotProfile.terminal_cop_half_m``): the robot ends
+    each plan captured there, and a real body cannot stand on the very edge of its sole."""
+
     name = "cop"
+
+    def __init__(self, terminal_half_m: tuple[float, float] | None = None) -> None:
+        self.terminal_half_m = terminal_half_m
 
     def matrix(self, layout: Layout, schedule: Schedule) -> np.ndarray:
         return layout.per_axis(layout.prediction.cop_u, -layout.selection)
@@ -23,5 +30,8 @@ class CopInSupport(Constraint):
     def bounds(self, layout: Layout, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
         s = ctx.schedule
         centre = (s.offset_m - ctx.cop0).T.ravel()  # axis-major, (2 n,)
-        half = s.half_m.T.ravel()
+        half = s.half_m.T.copy()
+        if self.terminal_half_m is not None:
+            half[:, -1] = np.minimum(half[:, -1], self.terminal_half_m)
+        half = half.ravel()
         return centre - half, centre + half

@@ -32,7 +32,8 @@ FULLBODY_COLUMNS: dict[str, str] = {
     "at_rest_at_collision": "INTEGER", "speed_at_collision": "REAL", "min_distance": "REAL",
     "reduced_collided": "INTEGER", "reduced_collision_time": "REAL",
     "reduced_at_rest_at_collision": "INTEGER", "reduced_min_distance": "REAL",
-    "study_profile": "TEXT", "study_collided": "INTEGER", "recording": "TEXT", "wall_s": "REAL", "version": "TEXT",
+    "study_profile": "TEXT", "study_collided": "INTEGER", "recording": "TEXT",
+    "wall_s": "REAL", "version": "TEXT",
 }
 SCENARIO = ("M", "Z", "seed", "pos_unc", "vel_unc", "phase", "duration")
 

@@ -95,10 +95,10 @@ def test_ray_backend_gives_the_same_rows(tmp_path, reference) -> None:
 def test_a_failing_episode_is_recorded_and_the_sweep_goes_on(tmp_path, monkeypatch) -> None:
     real = sims.sweep.run_episode
 
-    def flaky(config):
+    def flaky(config, **kwargs):
         if config.seed == 1:
             raise RuntimeError("solver exploded")
-        return real(config)
+        return real(config, **kwargs)
 
     monkeypatch.setattr(sims.sweep, "run_episode", flaky)
     grid = Grid(M=[4], Z=[8], pos_unc=[0.0], vel_unc=[0.0], phase=[0], crowds=3, duration=3.0)

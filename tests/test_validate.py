@@ -41,7 +41,8 @@ def test_validate_a_two_scenario_study(tmp_path) -> None:
     again = json.loads(_cli("validate", "--db", str(db), "--sample", "all", "--quiet").stdout)
     assert again["ran"] == 0 and again["rows"] == 2  # resumable, nothing duplicated
     report = _cli("report", "--db", str(db)).stdout
-    assert "Full-body validation" in report and "talos against the study's profile (paper)" in report
+    assert "Full-body validation" in report
+    assert "talos against the study's profile (paper)" in report
     agree = sum(1 for r in body.values() if not r["reduced_collided"] and not r["fell"]
                 and not r["diverged"] and r["pedestrian_contact_time"] is None)
     safe = sum(1 for r in body.values() if not r["reduced_collided"])

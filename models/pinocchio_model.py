@@ -35,10 +35,45 @@ class PinocchioRobot:
     def data(self) -> pin.Data:
         return self.model.createData()
 
-    def visual_model(self) -> pin.GeometryModel:
-        """Visual meshes (for recordings), loaded on demand."""
-        return pin.buildGeomFromUrdf(self.model, str(urdf_path(self.desc)), pin.VISUAL,
-                                     package_dirs=[str(share_dir())])
+    def visual_meshes(self) -> list[VisualMesh]:
+        """The URDF's visual meshes (for recordings), read from the file, not loaded."""
+        return visual_meshes(self.desc, self.model)
+
+
+@dataclass(frozen=True)
+class VisualMesh:
+    """A visual mesh of the URDF: ``frame_from_mesh`` in the frame ``frame_id`` of its link."""
+
+    name: str
+    frame_id: int
+    frame_from_mesh: pin.SE3
+    path: str
+    scale: tuple[float, float, float]
+
+
+def visual_meshes(desc: RobotDescription, model: pin.Model) -> list[VisualMesh]:
+    root = ET.parse(urdf_path(desc)).getroot()
+    share = str(share_dir())
+    out = []
+    for link in root.iter("link"):
+        name = link.get("name")
+        if not model.existFrame(name):
+            continue
+        for i, visual in enumerate(link.iter("visual")):
+            mesh = visual.find("geometry/mesh")
+            if mesh is None:
+                continue
+            origin = visual.find("origin")
+            xyz = [float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None
+                                      else "0 0 0").split()]
+            rpy = [float(v) for v in (origin.get("rpy", "0 0 0") if origin is not None
+                                      else "0 0 0").split()]
+            path = mesh.get("filename").replace("package://", f"{share}/")
+            scale = tuple(float(v) for v in mesh.get("scale", "1 1 1").split())
+            out.append(VisualMesh(f"{name}_{i}", model.getFrameId(name),
+                                  pin.SE3(pin.rpy.rpyToMatrix(*rpy), np.array(xyz)), path,
+                                  scale))  # type: ignore[arg-type]
+    return out
 
 
 def srdf_posture(desc: RobotDescription, model: pin.Model) -> np.ndarray:

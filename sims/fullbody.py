@@ -307,7 +307,10 @@ class PhysicsBody:
             "pedestrian_contact_bodies": log.contact_bodies,
             "com_error_max": float(com_err.max()),
             "com_error_median": float(np.median(com_err)),
-            "zmp_outside_ratio": float(np.mean(margins < 0)) if len(margins) else 0.0,
+            # The contact CoP cannot leave the polygon: "left" means on its edge (within
+            # 1 mm: the foot tips about it); "near" within 1 cm of it.
+            "zmp_outside_ratio": float(np.mean(margins < 1e-3)) if len(margins) else 0.0,
+            "zmp_near_edge_ratio": float(np.mean(margins < 1e-2)) if len(margins) else 0.0,
             "zmp_margin_min": float(margins.min()) if len(margins) else None,
             "stance_tilt_max": float(log.stance_tilt),
             "foot_slip_max": float(log.slip),

@@ -274,20 +274,33 @@ def _write_body(rec, result, body) -> None:
     if not len(t_q):
         return
     model = body.pin.model
-    visual = body.pin.visual_model()
     data = model.createData()
-    vdata = pin.GeometryData(visual)
-    placements = np.zeros((len(t_q), visual.ngeoms, 7))
+    meshes = body.pin.visual_meshes()
+    frames = [m.frame_id for m in meshes]
+    translation = np.zeros((len(t_q), len(meshes), 3))
+    rotation = np.zeros((len(t_q), len(meshes), 3, 3))
     for i, q in enumerate(qs):
-        pin.forwardKinematics(model, data, q)
-        pin.updateGeometryPlacements(model, data, visual, vdata)
-        for g, oMg in enumerate(vdata.oMg):
-            placements[i, g, :3] = oMg.translation
-            placements[i, g, 3:] = pin.Quaternion(oMg.rotation).coeffs()  # x, y, z, w
+        pin.framesForwardKinematics(model, data, q)
+        for g, (fid, mesh) in enumerate(zip(frames, meshes, strict=True)):
+            world_from_mesh = data.oMf[fid] * mesh.frame_from_mesh
+            translation[i, g] = world_from_mesh.translation
+            rotation[i, g] = world_from_mesh.rotation
+    quaternion = _quaternions_xyzw(rotation)
     times = [rr.TimeColumn("time", duration=t_q)]
-    for g, geom in enumerate(visual.geometryObjects):
-        entity = f"world/humanoid/{geom.name}"
-        if os.path.exists(geom.meshPath):
-            rec.log(entity, rr.Asset3D(path=geom.meshPath), static=True)
+    for g, mesh in enumerate(meshes):
+        entity = f"world/humanoid/{mesh.name}"
+        rec.log(entity, rr.Asset3D(path=mesh.path), static=True)
         rec.send_columns(entity, indexes=times, columns=rr.Transform3D.columns(
-            translation=placements[:, g, :3], quaternion=placements[:, g, 3:]))
+            translation=translation[:, g], quaternion=quaternion[:, g]))
+
+
+def _quaternions_xyzw(r: np.ndarray) -> np.ndarray:
+    """Unit quaternions ``(..., 4)`` (x, y, z, w) of rotation matrices ``(..., 3, 3)``."""
+    w = 0.5 * np.sqrt(np.maximum(0.0, 1 + r[..., 0, 0] + r[..., 1, 1] + r[..., 2, 2]))
+    x = 0.5 * np.sqrt(np.maximum(0.0, 1 + r[..., 0, 0] - r[..., 1, 1] - r[..., 2, 2]))
+    y = 0.5 * np.sqrt(np.maximum(0.0, 1 - r[..., 0, 0] + r[..., 1, 1] - r[..., 2, 2]))
+    z = 0.5 * np.sqrt(np.maximum(0.0, 1 - r[..., 0, 0] - r[..., 1, 1] + r[..., 2, 2]))
+    x = np.copysign(x, r[..., 2, 1] - r[..., 1, 2])
+    y = np.copysign(y, r[..., 0, 2] - r[..., 2, 0])
+    z = np.copysign(z, r[..., 1, 0] - r[..., 0, 1])
+    return np.stack([x, y, z, w], axis=-1)

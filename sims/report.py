@@ -182,13 +182,7 @@ def _plots(out: Path, tables: dict) -> None:
         cells = [a[(m, z)] for m in ms]
         ax.errorbar(ms, [100 * c.rate for c in cells], yerr=errors(cells), marker="o",
                     capsize=3, label=f"Z = {z}")
-    ax.set_xlabel("planning period M [samples of 0.1 s]")
-    ax.set_ylabel("collision rate [%]")
-    ax.legend()
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out / "rate_vs_M.png", dpi=120)
-    plt.close(fig)
+    _finish(plt, fig, ax, "planning period M [samples of 0.1 s]", out / "rate_vs_M.png")
 
     fig, ax = plt.subplots(figsize=(7, 3.5))
     pairs = sorted({k[0] for k in b})
@@ -198,10 +192,15 @@ def _plots(out: Path, tables: dict) -> None:
         ax.errorbar(xs, [100 * c.rate for c in cells], yerr=errors(cells), marker="o",
                     capsize=3, label=f"M = {m}")
     ax.set_xticks(range(len(pairs)), [f"{p:g}, {v:g}" for p, v in pairs], rotation=30)
-    ax.set_xlabel("uncertainty: position [m], velocity [m/s]")
+    _finish(plt, fig, ax, "uncertainty: position [m], velocity [m/s]",
+            out / "rate_vs_uncertainty.png")
+
+
+def _finish(plt, fig, ax, xlabel: str, path: Path) -> None:
+    ax.set_xlabel(xlabel)
     ax.set_ylabel("collision rate [%]")
     ax.legend()
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(out / "rate_vs_uncertainty.png", dpi=120)
+    fig.savefig(path, dpi=120)
     plt.close(fig)

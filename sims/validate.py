@@ -101,16 +101,26 @@ def run_fullbody_batch(jobs: list[dict]) -> list[dict]:
 
 
 def disagreement(row: dict) -> str | None:
-    """The kind of disagreement between the reduced verdict and the body, if any."""
-    reduced_ok = not row["reduced_collided"]
+    """The kind of disagreement between the reduced verdict and the body, if any.
+
+    A collision-free reduced verdict disagrees with any fall or pedestrian contact. A reduced
+    collision (at rest: the robot standing captured, people walking into it) agrees with a
+    pedestrian contact, and with a fall that follows it; it disagrees with a fall before any
+    contact (the reduced model said "balanced").
+    """
     contact = row["pedestrian_contact_time"] is not None
     fell = bool(row["fell"]) or bool(row["diverged"])
-    if fell and contact and (row["fall_time"] or 0) >= row["pedestrian_contact_time"]:
-        return "fell after a pedestrian contact"
-    if fell:
+    after_contact = fell and contact and (row["fall_time"] or 0) >= row["pedestrian_contact_time"]
+    if not row["reduced_collided"]:
+        if after_contact:
+            return "fell after a pedestrian contact"
+        if fell:
+            return "fell on its own"
+        if contact:
+            return "contact while the reduced model said collision-free"
+        return None
+    if fell and not after_contact:
         return "fell on its own"
-    if contact and reduced_ok:
-        return "contact while the reduced model said collision-free"
     return None
 
 
@@ -169,7 +179,13 @@ def agreement_report(db: str | Path) -> str:
             c = cells.get((m, z))
             texts.append("" if c is None else f"{c[2]}/{c[1]} agree ({c[0]} run)")
         lines.append(f"| {m} | " + " | ".join(texts) + " |")
-    lines += ["", "### Disagreements", ""]
+    collided = [r for r in rows if r["reduced_collided"]]
+    contact = sum(r["pedestrian_contact_time"] is not None for r in collided)
+    fell_after = sum(1 for r in collided if disagreement(r) is None and r["fell"])
+    lines += ["", f"Of the {len(collided)} episodes whose reduced verdict was a collision (at "
+              f"rest), the body was touched by a pedestrian in {contact}, and {fell_after} "
+              "fell after that contact (people are kinematic capsules that walk through).",
+              "", "### Disagreements", ""]
     if listed:
         lines += ["| M | Z | seed | pos_unc | vel_unc | kind | fall / contact [s] | recording |",
                   "| --- | --- | --- | --- | --- | --- | --- | --- |"]

@@ -99,3 +99,16 @@ def test_sweep_records_every_kth_and_every_collision(tmp_path) -> None:
         if recording:
             assert "/world/robot/com" in _read(recording)
     assert len(list(rec.iterdir())) == sum(r[2] is not None for r in rows)
+
+
+def test_quaternions_against_pinocchio() -> None:
+    import pinocchio as pin
+
+    from sims.recording import _quaternions_xyzw
+
+    rng = np.random.default_rng(0)
+    rotations = np.array([pin.exp3(rng.normal(size=3) * 2) for _ in range(500)])
+    ours = _quaternions_xyzw(rotations)
+    ref = np.array([pin.Quaternion(r).coeffs() for r in rotations])  # x, y, z, w
+    same_sign = np.sign(np.sum(ours * ref, axis=1))[:, None]
+    np.testing.assert_allclose(ours * same_sign, ref, atol=1e-12)

@@ -146,9 +146,10 @@ def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
     ``crowd`` overrides the seeded crowd (constructed scenarios); ``backend`` the QP solver
     named by the settings (benchmarks wrap it to record or time problems); ``observer`` sees
     every re-plan (tests check plans against what the robot perceived; recordings log them);
-    ``body`` walks the plans in physics (``sims.fullbody.PhysicsBody``, built for the crowd
-    by ``make_body(crowd)``): the episode then goes on after the reduced model's first
-    collision (the body's own verdict decides) and ends when the body falls or diverges.
+    ``body`` walks the plans in physics (``sims.fullbody.PhysicsBody``, or a factory called
+    with the crowd): the episode then goes on after the reduced model's first collision (the
+    body's own verdict decides); a body that falls or diverges stops there, and the reduced
+    model goes on to its own verdict (first collision or the end).
     """
     wall_start = time.perf_counter()
     settings = config.settings
@@ -176,6 +177,7 @@ def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
     in_fallback = np.zeros(n_samples, dtype=bool)
     if callable(body):
         body = body(crowd)
+    body_active = body is not None
     reduced_collision = None
     velocities = crowd.velocities_mps
     reach_in_sample = np.linalg.norm(velocities, axis=1) * dt  # how far each person walks [m]
@@ -206,11 +208,13 @@ def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
         states[k] = x
         support[k], support_side[k] = nav.support()
         in_fallback[k] = fallback
-        if body is not None:
+        if body_active:
             at_rest = nav.plan is None or nav.executed >= nav.plan.n
-            if body.advance(t, x, u, nav.support_phase(), at_rest):
-                rows = k + 1
-                break
+            # A body that fell stops here; the reduced model goes on to its own verdict.
+            body_active = not body.advance(t, x, u, nav.support_phase(), at_rest)
+        if reduced_collision is not None and not body_active:
+            rows = k + 1
+            break
         if z and reduced_collision is None:
             rel = people - x[:, 0]
             d0 = np.sqrt(rel[:, 0] ** 2 + rel[:, 1] ** 2)
@@ -228,7 +232,7 @@ def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
                 if min_distance < sigma0:
                     reduced_collision = _locate_collision(x, u, t, people, velocities, sigma0,
                                                           omega, sub, d0)
-                    if body is None:
+                    if not body_active:
                         rows = k + 1
                         break
         x = x @ a_t + np.outer(u, b)
@@ -282,7 +286,7 @@ def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
         summary["reduced"] = {k: summary[k] for k in ("collided", "collision_time",
                                                      "at_rest_at_collision", "min_distance")}
         wall = time.perf_counter() - wall_start
-        summary.update(body.summary(rows * dt, wall))
+        summary.update(body.summary(wall))
         summary["wall_s"] = wall
         trace.update(body.trace(rows))
     return EpisodeResult(summary, trace, records)

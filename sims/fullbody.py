@@ -293,7 +293,8 @@ class PhysicsBody:
         log.q.append(self.d.qpos.copy())
 
     # -- results ----------------------------------------------------------------------------
-    def summary(self, simulated_s: float, wall_s: float) -> dict:
+    def summary(self, wall_s: float) -> dict:
+        """The body's verdict; its real-time factor counts the time it walked [s / s]."""
         log = self.log
         margins = np.array(log.zmp_margin) if log.zmp_margin else np.zeros(0)
         com_err = np.array(log.com_error) if log.com_error else np.zeros(1)
@@ -314,7 +315,7 @@ class PhysicsBody:
             "zmp_margin_min": float(margins.min()) if len(margins) else None,
             "stance_tilt_max": float(log.stance_tilt),
             "foot_slip_max": float(log.slip),
-            "realtime_factor": simulated_s / wall_s if wall_s > 0 else None,
+            "realtime_factor": self._ticks * self.tracker.dt_s / wall_s if wall_s > 0 else None,
             "collided": coll is not None,
             "collision_time": None if coll is None else coll[0],
             "at_rest_at_collision": None if coll is None else bool(coll[1]),

@@ -118,3 +118,19 @@ def test_a_crowd_episode_the_reduced_model_completes(capsys, tmp_path) -> None:
         assert tr["com_measured"].shape == (n, 3) and tr["base_height"].shape == (n,)
         assert tr["zmp_measured"].shape == (n, 2) and tr["q"].shape[0] == n
         assert np.all(np.abs(tr["com_measured"][1:, :2] - tr["com"][1:]) < 0.06)
+
+
+def test_where_the_reduced_model_stops_the_humanoid_stands_until_touched() -> None:
+    """Z = 16, M = 4, seed 17: the reduced model stops and collides at rest; the body
+    stands, is touched by a pedestrian while standing, and does not fall."""
+    config = EpisodeConfig(M=4, Z=16, seed=17, profile="talos")
+    r = run_episode(config, body=full_body(config))
+    s, tr = r.summary, r.trace
+    assert s["reduced"]["collided"] and s["reduced"]["at_rest_at_collision"]
+    assert s["pedestrian_contact_time"] is not None
+    assert s["pedestrian_contact_time"] > s["reduced"]["collision_time"]
+    assert not s["fell"] and not s["diverged"]
+    k = int(s["pedestrian_contact_time"] / 0.1)
+    speed = np.linalg.norm(tr["com_measured"][k, :2] - tr["com_measured"][k - 1, :2]) / 0.1
+    assert speed < 0.05  # standing when touched
+    assert abs(tr["base_height"][k] - tr["base_height"][40]) < 0.03

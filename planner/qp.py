@@ -155,13 +155,17 @@ class ProxsuiteBackend(QpBackend):
     """proxsuite's dense ProxQP, warm-started from the previous solution of the same shape.
 
     Its default iteration limits let it spend seconds on one infeasible problem (PROTOCOL
-    section 8: 16.7 s), so both the outer and the inner limits are bounded here.
+    section 8: 16.7 s), so both the outer and the inner limits are bounded here. Within those
+    bounds it proves about two thirds of the project's infeasible QPs infeasible; the others
+    end at the iteration limit with a primal residual of about a metre. A run that stops at
+    the limit with a primal residual above ``infeasible_residual`` (1 mm: no plan meets the
+    constraints to a millimetre) is reported infeasible too; below it, ``MAX_ITER``.
     """
 
     name = "proxsuite"
 
     def __init__(self, max_iter: int = 200, max_iter_in: int = 30, eps_abs: float = 1e-9,
-                 warm_start: bool = True) -> None:
+                 warm_start: bool = True, infeasible_residual: float = 1e-3) -> None:
         if max_iter < 1 or max_iter_in < 1:
             raise ValueError(
                 f"max_iter, max_iter_in: expected >= 1, received {max_iter!r}, {max_iter_in!r}"
@@ -173,6 +177,7 @@ class ProxsuiteBackend(QpBackend):
         self.max_iter_in = max_iter_in
         self.eps_abs = eps_abs
         self.warm_start = warm_start
+        self.infeasible_residual = infeasible_residual
         self._solvers: dict[tuple[int, int, int], object] = {}
         self._warm: dict[tuple[int, int, int], bool] = {}
 
@@ -226,6 +231,8 @@ class ProxsuiteBackend(QpBackend):
         if status in (px.PROXQP_PRIMAL_INFEASIBLE, px.PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE):
             return QpStatus.INFEASIBLE
         if status == px.PROXQP_MAX_ITER_REACHED:
+            if qp.results.info.pri_res > self.infeasible_residual:
+                return QpStatus.INFEASIBLE
             return QpStatus.MAX_ITER
         return QpStatus.FAILED
 

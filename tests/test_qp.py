@@ -45,8 +45,8 @@ def test_both_backends_report_the_same_problems_infeasible(problems) -> None:
     daqp, prox = DaqpBackend(), ProxsuiteBackend()
     for p in infeasible:
         assert daqp.solve(p).status is QpStatus.INFEASIBLE
-        assert prox.solve(p).status in (QpStatus.INFEASIBLE, QpStatus.MAX_ITER)
-        assert prox.solve(p).z is None
+        r = prox.solve(p)
+        assert r.status is QpStatus.INFEASIBLE and r.z is None
 
 
 def test_infeasibility_of_a_trivially_infeasible_problem() -> None:
@@ -54,11 +54,8 @@ def test_infeasibility_of_a_trivially_infeasible_problem() -> None:
     a = np.array([[1.0, 0.0], [1.0, 0.0]])
     p = QpProblem(h, np.zeros(2), a, np.array([1.0, -np.inf]), np.array([np.inf, 0.0]))
     assert DaqpBackend().solve(p).status is QpStatus.INFEASIBLE
-    # proxsuite, with its bounded iterations, may give up before proving infeasibility: either
-    # way no plan comes out of it, which is what the navigator needs.
     r = ProxsuiteBackend().solve(p)
-    assert r.status in (QpStatus.INFEASIBLE, QpStatus.MAX_ITER)
-    assert r.z is None
+    assert r.status is QpStatus.INFEASIBLE and r.z is None
 
 
 def test_unknown_backend_names_the_choices() -> None:

@@ -44,6 +44,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="walk the plans with Talos in MuJoCo (default profile: talos)")
     ep.add_argument("--no-stabilizer", action="store_true",
                     help="full body: no DCM feedback, the plan alone")
+    ep.add_argument("--kinematic", action="store_true",
+                    help="full body without physics: the IK on its own model")
     ep.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     ep.add_argument("--trace", metavar="PATH.npz", help="write the per-sample trace")
     ep.add_argument("--rerun", metavar="PATH.rrd", help="write a rerun recording")
@@ -196,6 +198,8 @@ def _cmd_episode(args: argparse.Namespace) -> int:
     try:
         if args.no_stabilizer and not args.fullbody:
             raise ValueError("--no-stabilizer: expected together with --fullbody")
+        if args.kinematic and not args.fullbody:
+            raise ValueError("--kinematic: expected together with --fullbody")
         default_profile = "talos" if args.fullbody else "paper"
         config = EpisodeConfig(M=args.M, Z=args.Z, seed=args.seed, pos_unc=args.pos_unc,
                                vel_unc=args.vel_unc, duration=args.duration, phase=args.phase,
@@ -210,7 +214,7 @@ def _cmd_episode(args: argparse.Namespace) -> int:
     if args.fullbody:
         from sims.fullbody import full_body
 
-        body = full_body(config, stabilizer=not args.no_stabilizer)
+        body = full_body(config, stabilizer=not args.no_stabilizer, kinematic=args.kinematic)
     recorder = None
     if args.rerun:
         from sims.recording import EpisodeRecorder

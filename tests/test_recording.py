@@ -112,3 +112,21 @@ def test_quaternions_against_pinocchio() -> None:
     ref = np.array([pin.Quaternion(r).coeffs() for r in rotations])  # x, y, z, w
     same_sign = np.sign(np.sum(ours * ref, axis=1))[:, None]
     np.testing.assert_allclose(ours * same_sign, ref, atol=1e-12)
+
+
+@pytest.mark.fullbody
+def test_kinematic_mode_recording(tmp_path) -> None:
+    from planner import profile
+    from sims.fullbody import KinematicEpisodeBody
+
+    config = EpisodeConfig(M=4, Z=0, duration=2.0, profile="talos")
+    result, chunks, _ = _record(
+        tmp_path, config, body=lambda c: KinematicEpisodeBody(profile("talos"), c, 0.1))
+    assert result.summary["kinematic"] and result.summary["com_error_max"] < 5e-3
+    base = np.array(_column(chunks["/world/humanoid/base_link_0"],
+                            "Transform3D:translation")).reshape(-1, 3)
+    assert len(base) == 2.0 * 50
+    # The base mesh sits on the IK's base: compare with the trace at each sample (t = kT,
+    # k >= 1, is the 5k-th frame at 50 Hz).
+    q = result.trace["q"]  # MuJoCo order: the free joint first
+    np.testing.assert_allclose(base[4::5][: len(q) - 1], q[1:, :3], atol=1e-5)

@@ -117,7 +117,7 @@ def test_quaternions_against_pinocchio() -> None:
 @pytest.mark.fullbody
 def test_kinematic_mode_recording(tmp_path) -> None:
     from planner import profile
-    from sims.fullbody import KinematicEpisodeBody
+    from sims.kinematic_body import KinematicEpisodeBody
 
     config = EpisodeConfig(M=4, Z=0, duration=2.0, profile="talos")
     result, chunks, _ = _record(

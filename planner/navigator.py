@@ -132,11 +132,6 @@ class Navigator:
         offset = x[:, 0] + x[:, 1] / omega - (x[:, 0] - x[:, 2] / omega**2)
         return self._deadbeat * offset
 
-    @property
-    def in_fallback(self) -> bool:
-        """True past the end of the last valid plan, or executing it beyond M samples."""
-        return self.plan is not None and self.executed >= self.period
-
     def support(self) -> tuple[np.ndarray, int]:
         """Centre ``(2,)`` and side of the support of the current sample."""
         if self.plan is None:
@@ -156,6 +151,3 @@ class Navigator:
 
     def request_stop(self) -> None:
         self.stop_requested = True
-
-    def request_walk(self) -> None:
-        self.stop_requested = False

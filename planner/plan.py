@@ -142,6 +142,3 @@ class Plan:
                 c = 2 * c - np.asarray(centre)
             next_m = (float(c[0]), float(c[1]))
         return SupportPhase(block.side, centre, liftoff * dt, touchdown * dt, next_m)
-
-    def ends_standing(self) -> bool:
-        return self.schedule.blocks[-1].kind is Kind.STAND

@@ -103,3 +103,16 @@ def test_initial_state_is_feet_side_by_side(mpc) -> None:
     assert g.foot_side == RIGHT
     assert g.foot_m == pytest.approx((0.0, -0.105))
     assert g.support_half_m == pytest.approx((0.12, 0.175))
+
+
+def test_plans_expose_footsteps_with_their_timing(mpc) -> None:
+    _, _, plans, _ = walk(mpc, 40, period=1)
+    plan = plans[20]  # at sample 20, in the left foot's single support
+    steps = plan.footstep_timings(mpc.settings.single_support_s)
+    assert [s.side for s in steps] == [f.side for f in plan.schedule.footsteps]
+    for s, f in zip(steps, plan.schedule.footsteps, strict=True):
+        block = plan.schedule.blocks[f.block]
+        assert s.touchdown_s == pytest.approx((plan.start_sample + block.start) * 0.1)
+        assert s.touchdown_s - s.liftoff_s == pytest.approx(0.7)
+        k = block.start  # the support of the touch-down sample is this footstep
+        np.testing.assert_allclose(plan.support_centre_m[k], s.position_m)

@@ -35,7 +35,6 @@ from models.mujoco_model import MujocoRobot, PhysicsSettings, build
 from models.pedestrians import place, robot_contacts
 from models.pinocchio_model import load
 from models.posture import walking_posture
-from planner.lipm import transition
 from planner.params import RobotProfile
 from planner.plan import SupportPhase
 from sims.crowd import Crowd
@@ -97,7 +96,6 @@ class PhysicsBody:
         self.q_ik = self.tracker.q0.copy()
         self.steps_per_tick = round(s.ik.dt_s / s.physics.timestep_s)
         self.ticks_per_sample = round(sample_s / s.ik.dt_s)
-        self._transitions: dict[float, tuple[np.ndarray, np.ndarray]] = {}
         self._contact_start: list[np.ndarray | None] = [None, None]
         self._offset = np.zeros(2)  # standing offset of the CoM reference (see _stand) [m]
         self._offset_rate = np.zeros(2)
@@ -136,12 +134,6 @@ class PhysicsBody:
         mujoco.mj_subtreeVel(self.m, self.d)
         return self.d.subtree_com[self.root].copy(), self.d.subtree_linvel[self.root].copy()
 
-    def _transition(self, tau: float):
-        ab = self._transitions.get(tau)
-        if ab is None:
-            ab = self._transitions[tau] = transition(self.omega, tau)
-        return ab
-
     # -- one MPC sample ---------------------------------------------------------------------
     def advance(self, t_s: float, x: np.ndarray, u: np.ndarray, phase: SupportPhase,
                 plan_at_rest: bool) -> str | None:
@@ -152,7 +144,7 @@ class PhysicsBody:
         dt = tr.dt_s
         for i in range(1, self.ticks_per_sample + 1):
             t = t_s + i * dt
-            a, b = self._transition(i * dt)
+            a, b = tr.transition(i * dt)
             c_ref = a[0] @ x.T + b[0] * u + self._offset
             cd_ref = a[1] @ x.T + b[1] * u + self._offset_rate
             c_cmd = c_ref.copy()

@@ -114,12 +114,17 @@ class WholeBodyTracker:
         return float(np.linalg.norm(hip - knee) + np.linalg.norm(knee - ankle)
                      + np.linalg.norm(ankle - sole))
 
+    def transition(self, tau_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """The LIPM's exact ``A (3, 3)``, ``B (3,)`` over ``tau_s``, cached: the same few
+        tick offsets come back every sample."""
+        ab = self._transitions.get(tau_s)
+        if ab is None:
+            ab = self._transitions[tau_s] = transition(self.omega, tau_s)
+        return ab
+
     def com_reference(self, x: np.ndarray, u: np.ndarray, tau_s: float) -> np.ndarray:
         """CoM ``(3,)`` at ``tau_s`` into the sample that starts at ``x (2, 3)`` with ``u``."""
-        ab = self._transitions.get(tau_s)
-        if ab is None:  # the same few tick offsets come back every sample
-            ab = self._transitions[tau_s] = transition(self.omega, tau_s)
-        a, b = ab
+        a, b = self.transition(tau_s)
         c = a[0] @ x.T + b[0] * u
         return np.array([c[0], c[1], self.profile.com_height_m])
 

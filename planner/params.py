@@ -14,7 +14,8 @@ from dataclasses import dataclass, field
 GRAVITY_MPS2 = 9.81
 
 
-def _require(condition: bool, name: str, expected: str, received: object) -> None:
+def require(condition: bool, name: str, expected: str, received: object) -> None:
+    """Raise ``ValueError("name: expected ..., received ...")`` unless ``condition``."""
     if not condition:
         raise ValueError(f"{name}: expected {expected}, received {received!r}")
 
@@ -22,7 +23,7 @@ def _require(condition: bool, name: str, expected: str, received: object) -> Non
 def _whole_samples(duration_s: float, sample_s: float, name: str) -> int:
     ratio = duration_s / sample_s
     count = round(ratio)
-    _require(
+    require(
         count >= 1 and abs(ratio - count) < 1e-9,
         name,
         f"a whole number of samples of {sample_s} s",
@@ -54,9 +55,9 @@ class StepRegion:
     max_width_m: float = 0.45
 
     def __post_init__(self) -> None:
-        _require(self.forward_m > 0, "step_region.forward_m", "> 0", self.forward_m)
-        _require(self.backward_m >= 0, "step_region.backward_m", ">= 0", self.backward_m)
-        _require(self.min_gap_m >= 0, "step_region.min_gap_m", ">= 0", self.min_gap_m)
+        require(self.forward_m > 0, "step_region.forward_m", "> 0", self.forward_m)
+        require(self.backward_m >= 0, "step_region.backward_m", ">= 0", self.backward_m)
+        require(self.min_gap_m >= 0, "step_region.min_gap_m", ">= 0", self.min_gap_m)
 
 
 @dataclass(frozen=True)
@@ -75,16 +76,16 @@ class RobotProfile:
     terminal_cop_half_m: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
-        _require(self.com_height_m > 0, "com_height_m", "> 0", self.com_height_m)
-        _require(self.foot_length_m > 0, "foot_length_m", "> 0", self.foot_length_m)
-        _require(self.foot_width_m > 0, "foot_width_m", "> 0", self.foot_width_m)
-        _require(
+        require(self.com_height_m > 0, "com_height_m", "> 0", self.com_height_m)
+        require(self.foot_length_m > 0, "foot_length_m", "> 0", self.foot_length_m)
+        require(self.foot_width_m > 0, "foot_width_m", "> 0", self.foot_width_m)
+        require(
             len(self.leg_stride_m) == 2 and min(self.leg_stride_m) > 0,
             "leg_stride_m",
             "two positive half extents",
             self.leg_stride_m,
         )
-        _require(
+        require(
             self.step_region.max_width_m >= self.min_step_width_m,
             "step_region.max_width_m",
             f">= foot width + min gap = {self.min_step_width_m:.3f} m",
@@ -126,9 +127,9 @@ class MpcWeights:
     cop_centre: float = 300.0
 
     def __post_init__(self) -> None:
-        _require(self.velocity >= 0, "weights.velocity", ">= 0", self.velocity)
-        _require(self.cop_rate > 0, "weights.cop_rate", "> 0", self.cop_rate)
-        _require(self.cop_centre >= 0, "weights.cop_centre", ">= 0", self.cop_centre)
+        require(self.velocity >= 0, "weights.velocity", ">= 0", self.velocity)
+        require(self.cop_rate > 0, "weights.cop_rate", "> 0", self.cop_rate)
+        require(self.cop_centre >= 0, "weights.cop_centre", ">= 0", self.cop_centre)
 
 
 @dataclass(frozen=True)
@@ -156,27 +157,27 @@ class MpcSettings:
     qp_max_iter: int = 1000
 
     def __post_init__(self) -> None:
-        _require(self.sample_s > 0, "sample_s", "> 0", self.sample_s)
-        _require(self.single_support_s > 0, "single_support_s", "> 0", self.single_support_s)
-        _require(self.double_support_s > 0, "double_support_s", "> 0", self.double_support_s)
+        require(self.sample_s > 0, "sample_s", "> 0", self.sample_s)
+        require(self.single_support_s > 0, "single_support_s", "> 0", self.single_support_s)
+        require(self.double_support_s > 0, "double_support_s", "> 0", self.double_support_s)
         ss = _whole_samples(self.single_support_s, self.sample_s, "single_support_s")
         ds = _whole_samples(self.double_support_s, self.sample_s, "double_support_s")
-        _require(ds == 1, "double_support_s", f"one sample ({self.sample_s} s)", ds * self.sample_s)
+        require(ds == 1, "double_support_s", f"one sample ({self.sample_s} s)", ds * self.sample_s)
         _whole_samples(self.initial_double_support_s, self.sample_s, "initial_double_support_s")
-        _require(
+        require(
             self.horizon >= 2 * (ss + ds),
             "horizon",
             f">= 2 footstep cycles ({2 * (ss + ds)} samples)",
             self.horizon,
         )
-        _require(self.newton_max_qps >= 1, "newton_max_qps", ">= 1", self.newton_max_qps)
-        _require(self.newton_tolerance >= 0, "newton_tolerance", ">= 0", self.newton_tolerance)
-        _require(self.min_distance_m > 0, "min_distance_m", "> 0", self.min_distance_m)
-        _require(self.continuous_margin_m >= 0, "continuous_margin_m", ">= 0",
+        require(self.newton_max_qps >= 1, "newton_max_qps", ">= 1", self.newton_max_qps)
+        require(self.newton_tolerance >= 0, "newton_tolerance", ">= 0", self.newton_tolerance)
+        require(self.min_distance_m > 0, "min_distance_m", "> 0", self.min_distance_m)
+        require(self.continuous_margin_m >= 0, "continuous_margin_m", ">= 0",
                  self.continuous_margin_m)
-        _require(self.perception_range_m > 0, "perception_range_m", "> 0",
+        require(self.perception_range_m > 0, "perception_range_m", "> 0",
                  self.perception_range_m)
-        _require(self.qp_max_iter >= 1, "qp_max_iter", ">= 1", self.qp_max_iter)
+        require(self.qp_max_iter >= 1, "qp_max_iter", ">= 1", self.qp_max_iter)
 
     @property
     def step_samples(self) -> int:

@@ -27,6 +27,7 @@ import numpy as np
 import planner
 from planner import MpcSettings, Navigator, Obstacles, ReplanRecord, WalkingMpc
 from planner.lipm import transition
+from planner.params import require
 from planner.qp import QpBackend
 from sims.crowd import Crowd, CrowdSettings, make_crowd
 from sims.perception import Perception
@@ -65,25 +66,18 @@ class EpisodeConfig:
 
     def __post_init__(self) -> None:
         n = self.settings.horizon
-        if not isinstance(self.M, int) or not 1 <= self.M <= n:
-            raise ValueError(f"M: expected an integer in [1, {n}], received {self.M!r}")
-        if not isinstance(self.Z, int) or self.Z < 0:
-            raise ValueError(f"Z: expected an integer >= 0, received {self.Z!r}")
-        if not isinstance(self.seed, int) or self.seed < 0:
-            raise ValueError(f"seed: expected an integer >= 0, received {self.seed!r}")
-        if not self.pos_unc >= 0:
-            raise ValueError(f"pos-unc: expected >= 0 m, received {self.pos_unc!r}")
-        if not self.vel_unc >= 0:
-            raise ValueError(f"vel-unc: expected >= 0 m/s, received {self.vel_unc!r}")
-        if not self.duration > 0:
-            raise ValueError(f"duration: expected > 0 s, received {self.duration!r}")
         steps = self.settings.step_samples
-        if not isinstance(self.phase, int) or not 0 <= self.phase < steps:
-            raise ValueError(
-                f"phase: expected an integer in [0, {steps - 1}], received {self.phase!r}"
-            )
-        if self.stop_at is not None and not self.stop_at >= 0:
-            raise ValueError(f"stop-at: expected >= 0 s, received {self.stop_at!r}")
+        require(isinstance(self.M, int) and 1 <= self.M <= n, "M", f"an integer in [1, {n}]",
+                self.M)
+        require(isinstance(self.Z, int) and self.Z >= 0, "Z", "an integer >= 0", self.Z)
+        require(isinstance(self.seed, int) and self.seed >= 0, "seed", "an integer >= 0",
+                self.seed)
+        require(self.pos_unc >= 0, "pos-unc", ">= 0 m", self.pos_unc)
+        require(self.vel_unc >= 0, "vel-unc", ">= 0 m/s", self.vel_unc)
+        require(self.duration > 0, "duration", "> 0 s", self.duration)
+        require(isinstance(self.phase, int) and 0 <= self.phase < steps, "phase",
+                f"an integer in [0, {steps - 1}]", self.phase)
+        require(self.stop_at is None or self.stop_at >= 0, "stop-at", ">= 0 s", self.stop_at)
         planner.profile(self.profile)  # raises for an unknown profile
 
     def to_json(self) -> str:

@@ -22,6 +22,7 @@ import pinocchio as pin
 import proxsuite
 
 from models.pinocchio_model import PinocchioRobot
+from planner.params import require
 from wbc.tasks import BaseOrientationTask, ComTask, FrameTask, PostureTask, Task
 
 
@@ -38,11 +39,9 @@ class IkSettings:
     qp_max_iter: int = 200
 
     def __post_init__(self) -> None:
-        if not 0 < self.dt_s <= 0.05:
-            raise ValueError(f"dt_s: expected in (0, 0.05] s, received {self.dt_s!r}")
-        if not 0 < self.velocity_margin <= 1:
-            raise ValueError(
-                f"velocity_margin: expected in (0, 1], received {self.velocity_margin!r}")
+        require(0 < self.dt_s <= 0.05, "dt_s", "in (0, 0.05] s", self.dt_s)
+        require(0 < self.velocity_margin <= 1, "velocity_margin", "in (0, 1]",
+                self.velocity_margin)
 
 
 class IkError(RuntimeError):

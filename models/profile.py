@@ -3,8 +3,13 @@
 - CoM height ``h``: the description's walking height (0.87 m for Talos: knees at ~0.91 rad,
   bent without a deep crouch, as the 0.40 m steps of the study need), realised by
   ``models.posture.walking_posture``.
-- Foot rectangle for the CoP: the sole boxes less a 2 cm margin along x and 1 cm along y on
-  each side, so the planned CoP keeps away from the edges the measured ZMP reaches anyway.
+- Foot rectangle for the CoP: the sole boxes less a 3 cm margin along x and 2 cm along y on
+  each side (0.15 x 0.09 m), so that the stabiliser keeps some authority when the plan's
+  CoP sits on the rectangle's edge: the body's ZMP departs from the LIPM's CoP by the swing
+  leg's momentum, and the real footsteps land 1 to 3 cm off the plan's. Measured in MuJoCo
+  (issue 7): with 2 cm / 1 cm margins, 2 of the 20 crowd episodes (Z = 16, M = 4) and 5 of
+  60 others (Z 8/16/32, M 1/8) fell before any contact, each time at the end of a stop
+  planned with the CoP held on an edge; with 3 cm / 2 cm, none of those 80.
 - Leg stride (CoM reach, constraint (6)): along x, the horizontal hip-to-ankle distance that
   keeps the leg at 97 % of its length at the walking hip height,
   ``sqrt((0.97 L)^2 - (z_hip - z_ankle)^2)``; along y, the hip's lateral offset plus half of it.
@@ -28,7 +33,7 @@ from models.pinocchio_model import load
 from models.posture import walking_posture
 from planner.params import RobotProfile, StepRegion
 
-SOLE_MARGIN_M = (0.02, 0.01)
+SOLE_MARGIN_M = (0.03, 0.02)
 TERMINAL_COP_HALF_M = (0.02, 0.02)
 STRETCH = 0.97
 

@@ -15,6 +15,10 @@ At rest (the plan over, both feet down) the body's CoM reference moves from the 
 captured CoM, which sits on an edge of one foot, to the middle of both feet; the CoM tracking
 error is measured against this body reference (the plan itself while walking).
 
+A pedestrian contact is "standing" when the plan is over and both soles are on the floor at
+its first instant (``standing_at_contact``; the CoM may still be moving to the middle of the
+feet).
+
 Verdict: fell when the base drops below ``fall_height_m`` (0.55 m; walking: ~1.0 m), the
 torso tilts more than 30 degrees, or a robot geom other than the soles touches the floor;
 diverged when the state is not finite or explodes (|qvel| > 1e3) — either ends the episode.
@@ -97,6 +101,8 @@ class PhysicsBody:
         self.steps_per_tick = round(s.ik.dt_s / s.physics.timestep_s)
         self.ticks_per_sample = round(sample_s / s.ik.dt_s)
         self._contact_start: list[np.ndarray | None] = [None, None]
+        self._soles_down = (True, True)  # after the last tick
+        self._plan_at_rest = False
         self._offset = np.zeros(2)  # standing offset of the CoM reference (see _stand) [m]
         self._offset_rate = np.zeros(2)
         self._nearest_person_m = float("inf")
@@ -142,6 +148,7 @@ class PhysicsBody:
             return self.ended
         s, tr, d, m = self.settings, self.tracker, self.d, self.m
         dt = tr.dt_s
+        self._plan_at_rest = plan_at_rest
         for i in range(1, self.ticks_per_sample + 1):
             t = t_s + i * dt
             a, b = tr.transition(i * dt)
@@ -213,6 +220,8 @@ class PhysicsBody:
             names = sorted({self.mj.body_of_geom_name[g] for g, _ in hits})
             self.log.contact_bodies = names
             self.log.contact_people = sorted({k for _, k in hits})
+            self.log.contact_standing = all(self._soles_down)
+            self.log.contact_plan_at_rest = self._plan_at_rest
 
     def _end(self, verdict: str, message: str) -> str:
         self.ended, self.message = verdict, message
@@ -232,6 +241,7 @@ class PhysicsBody:
         base_z = d.qpos[2]
         tilt = math.acos(min(1.0, max(-1.0, d.xmat[self.torso][8])))
         soles, foreign, zmp = self.ground.read(d)
+        self._soles_down = soles
         reason = None
         if base_z < s.fall_height_m:
             reason = f"base height {base_z:.2f} m below {s.fall_height_m} m"
@@ -298,6 +308,8 @@ class PhysicsBody:
             "diverged": self.ended == "diverged",
             "pedestrian_contact_time": log.contact_time,
             "pedestrian_contact_bodies": log.contact_bodies,
+            "standing_at_contact": log.contact_standing,
+            "plan_at_rest_at_contact": log.contact_plan_at_rest,
             "com_error_max": float(com_err.max()),
             "com_error_median": float(np.median(com_err)),
             # The contact CoP cannot leave the polygon: "left" means on its edge (within
@@ -372,6 +384,8 @@ class _BodyLog:
     contact_time: float | None = None
     contact_bodies: list = field(default_factory=list)
     contact_people: list = field(default_factory=list)
+    contact_standing: bool | None = None
+    contact_plan_at_rest: bool | None = None
     fall_time: float | None = None
     fall_reason: str | None = None
     stance_tilt: float = 0.0

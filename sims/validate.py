@@ -26,6 +26,7 @@ FULLBODY_COLUMNS: dict[str, str] = {
     "phase": "INTEGER", "profile": "TEXT", "duration": "REAL",
     "fell": "INTEGER", "fall_time": "REAL", "fall_reason": "TEXT", "diverged": "INTEGER",
     "pedestrian_contact_time": "REAL", "pedestrian_contact_bodies": "TEXT",
+    "standing_at_contact": "INTEGER",
     "com_error_max": "REAL", "com_error_median": "REAL", "zmp_outside_ratio": "REAL",
     "zmp_margin_min": "REAL", "stance_tilt_max": "REAL", "foot_slip_max": "REAL",
     "realtime_factor": "REAL", "collided": "INTEGER", "collision_time": "REAL",

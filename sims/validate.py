@@ -26,7 +26,7 @@ FULLBODY_COLUMNS: dict[str, str] = {
     "phase": "INTEGER", "profile": "TEXT", "duration": "REAL",
     "fell": "INTEGER", "fall_time": "REAL", "fall_reason": "TEXT", "diverged": "INTEGER",
     "pedestrian_contact_time": "REAL", "pedestrian_contact_bodies": "TEXT",
-    "standing_at_contact": "INTEGER",
+    "standing_at_contact": "INTEGER", "plan_at_rest_at_contact": "INTEGER",
     "com_error_max": "REAL", "com_error_median": "REAL", "zmp_outside_ratio": "REAL",
     "zmp_margin_min": "REAL", "stance_tilt_max": "REAL", "foot_slip_max": "REAL",
     "realtime_factor": "REAL", "collided": "INTEGER", "collision_time": "REAL",
@@ -183,9 +183,11 @@ def agreement_report(db: str | Path) -> str:
     collided = [r for r in rows if r["reduced_collided"]]
     contact = sum(r["pedestrian_contact_time"] is not None for r in collided)
     fell_after = sum(1 for r in collided if disagreement(r) is None and r["fell"])
+    standing = sum(bool(r.get("standing_at_contact")) for r in collided)
     lines += ["", f"Of the {len(collided)} episodes whose reduced verdict was a collision (at "
-              f"rest), the body was touched by a pedestrian in {contact}, and {fell_after} "
-              "fell after that contact (people are kinematic capsules that walk through).",
+              f"rest), the body was touched by a pedestrian in {contact} (standing on both "
+              f"soles at that instant in {standing}), and {fell_after} fell after that contact "
+              "(people are kinematic capsules that walk through).",
               "", "### Disagreements", ""]
     if listed:
         lines += ["| M | Z | seed | pos_unc | vel_unc | kind | fall / contact [s] | recording |",

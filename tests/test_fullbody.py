@@ -130,7 +130,23 @@ def test_where_the_reduced_model_stops_the_humanoid_stands_until_touched() -> No
     assert s["pedestrian_contact_time"] is not None
     assert s["pedestrian_contact_time"] > s["reduced"]["collision_time"]
     assert not s["fell"] and not s["diverged"]
+    assert s["standing_at_contact"] and s["plan_at_rest_at_contact"]
     k = int(s["pedestrian_contact_time"] / 0.1)
     speed = np.linalg.norm(tr["com_measured"][k, :2] - tr["com_measured"][k - 1, :2]) / 0.1
     assert speed < 0.05  # standing when touched
     assert abs(tr["base_height"][k] - tr["base_height"][40]) < 0.03
+
+
+@pytest.mark.parametrize(("seed", "standing"), [(7, False), (8, True)])
+def test_where_the_reduced_model_stops_the_humanoid_does_not_fall_before_contact(
+        seed: int, standing: bool) -> None:
+    """Z = 16, M = 4, seeds 7 and 8: stops that ended in a fall before any contact with the
+    CoP rectangle 2 cm / 1 cm inside the soles (the "talos" profile has 3 cm / 2 cm). The
+    body stops, and falls only once a pedestrian has walked into it; in seed 7 it then stood
+    on one sole, its other foot lifted."""
+    config = EpisodeConfig(M=4, Z=16, seed=seed, profile="talos")
+    s = run_episode(config, body=full_body(config)).summary
+    assert s["reduced"]["collided"] and s["reduced"]["at_rest_at_collision"]
+    assert s["pedestrian_contact_time"] is not None and not s["diverged"]
+    assert s["plan_at_rest_at_contact"] and s["standing_at_contact"] is standing
+    assert s["fall_time"] is None or s["fall_time"] > s["pedestrian_contact_time"]

@@ -15,9 +15,9 @@ At rest (the plan over, both feet down) the body's CoM reference moves from the 
 captured CoM, which sits on an edge of one foot, to the middle of both feet; the CoM tracking
 error is measured against this body reference (the plan itself while walking).
 
-A pedestrian contact is "standing" when the plan is over and both soles are on the floor at
-its first instant (``standing_at_contact``; the CoM may still be moving to the middle of the
-feet).
+At the first pedestrian contact the verdict records whether the body stood on both soles
+(``standing_at_contact``; its CoM may still be moving to the middle of the feet) and whether
+the plan was over (``plan_at_rest_at_contact``).
 
 Verdict: fell when the base drops below ``fall_height_m`` (0.55 m; walking: ~1.0 m), the
 torso tilts more than 30 degrees, or a robot geom other than the soles touches the floor;

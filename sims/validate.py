@@ -106,8 +106,10 @@ def disagreement(row: dict) -> str | None:
 
     A collision-free reduced verdict disagrees with any fall or pedestrian contact. A reduced
     collision (at rest: the robot standing captured, people walking into it) agrees with a
-    pedestrian contact, and with a fall that follows it; it disagrees with a fall before any
-    contact (the reduced model said "balanced").
+    pedestrian contact, and with a fall that follows it if the body stood on both soles when
+    touched; it disagrees with a fall before any contact (the reduced model said "balanced"),
+    and with a fall after a contact that found the body on one sole (already tipping, the
+    other foot in the air).
     """
     contact = row["pedestrian_contact_time"] is not None
     fell = bool(row["fell"]) or bool(row["diverged"])
@@ -122,6 +124,8 @@ def disagreement(row: dict) -> str | None:
         return None
     if fell and not after_contact:
         return "fell on its own"
+    if after_contact and row.get("standing_at_contact") == 0:
+        return "on one sole when touched, then fell"
     return None
 
 
@@ -182,7 +186,7 @@ def agreement_report(db: str | Path) -> str:
         lines.append(f"| {m} | " + " | ".join(texts) + " |")
     collided = [r for r in rows if r["reduced_collided"]]
     contact = sum(r["pedestrian_contact_time"] is not None for r in collided)
-    fell_after = sum(1 for r in collided if disagreement(r) is None and r["fell"])
+    fell_after = sum(1 for r in collided if disagreement(r) is None and r["fell"])  # agreeing
     standing = sum(bool(r.get("standing_at_contact")) for r in collided)
     lines += ["", f"Of the {len(collided)} episodes whose reduced verdict was a collision (at "
               f"rest), the body was touched by a pedestrian in {contact} (standing on both "

@@ -63,3 +63,25 @@ def test_stratified_sample_spans_the_strata() -> None:
     assert len(picked) == 16 and len(strata) == 16
     assert stratified_sample(rows, 16) == picked  # a fixed seed
     assert len(stratified_sample(rows, None)) == len(rows)
+
+
+@pytest.mark.parametrize(("row", "kind"), [
+    ({"reduced_collided": 0, "fell": 0, "diverged": 0, "pedestrian_contact_time": None}, None),
+    ({"reduced_collided": 0, "fell": 1, "diverged": 0, "fall_time": 5.0,
+      "pedestrian_contact_time": None}, "fell on its own"),
+    ({"reduced_collided": 0, "fell": 0, "diverged": 0, "pedestrian_contact_time": 3.0},
+     "contact while the reduced model said collision-free"),
+    ({"reduced_collided": 1, "fell": 1, "diverged": 0, "fall_time": 5.0,
+      "pedestrian_contact_time": None}, "fell on its own"),
+    ({"reduced_collided": 1, "fell": 1, "diverged": 0, "fall_time": 5.0,
+      "pedestrian_contact_time": 6.0}, "fell on its own"),
+    ({"reduced_collided": 1, "fell": 1, "diverged": 0, "fall_time": 7.0,
+      "pedestrian_contact_time": 6.0, "standing_at_contact": 1}, None),
+    ({"reduced_collided": 1, "fell": 1, "diverged": 0, "fall_time": 7.0,
+      "pedestrian_contact_time": 6.0, "standing_at_contact": 0},
+     "on one sole when touched, then fell"),
+    ({"reduced_collided": 1, "fell": 0, "diverged": 0, "pedestrian_contact_time": 6.0,
+      "standing_at_contact": 0}, None),
+])
+def test_disagreement_kinds(row: dict, kind: str | None) -> None:
+    assert disagreement(row) == kind

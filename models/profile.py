@@ -7,9 +7,10 @@
   each side (0.15 x 0.09 m), so that the stabiliser keeps some authority when the plan's
   CoP sits on the rectangle's edge: the body's ZMP departs from the LIPM's CoP by the swing
   leg's momentum, and the real footsteps land 1 to 3 cm off the plan's. Measured in MuJoCo
-  (issue 7): with 2 cm / 1 cm margins, 2 of the 20 crowd episodes (Z = 16, M = 4) and 5 of
-  60 others (Z 8/16/32, M 1/8) fell before any contact, each time at the end of a stop
-  planned with the CoP held on an edge; with 3 cm / 2 cm, none of those 80.
+  (issue 7, docs/results/validation.md): over 170 crowd episodes, stops that ended in a
+  fall before any contact, or after a contact that found the body on one sole, went from 21
+  with 2 cm / 1 cm margins to 12 with 3 cm / 2 cm; the falls come at the end of stops
+  planned with the CoP held on an edge.
 - Leg stride (CoM reach, constraint (6)): along x, the horizontal hip-to-ankle distance that
   keeps the leg at 97 % of its length at the walking hip height,
   ``sqrt((0.97 L)^2 - (z_hip - z_ankle)^2)``; along y, the hip's lateral offset plus half of it.

@@ -3,6 +3,8 @@
 import numpy as np
 import pytest
 from conftest import check_plan, walk
+from hypothesis import event, given, settings
+from hypothesis import strategies as st
 
 from planner import MpcSettings, WalkingMpc, profile
 from planner.mpc import Obstacles
@@ -64,6 +66,27 @@ def test_passive_safety_without_uncertainty(M: int, Z: int) -> None:
             assert s["min_distance"] >= SIGMA0
     assert moving_collisions == 0
     assert collisions < 50
+
+
+@settings(max_examples=150, derandomize=True, deadline=None)
+@given(seed=st.integers(100, 10**6), M=st.integers(1, 8), phase=st.integers(0, 7),
+       Z=st.sampled_from([8, 16, 24, 32]))
+def test_passive_safety_is_an_invariant(seed: int, M: int, phase: int, Z: int) -> None:
+    """Any crowd, planning period and re-planning phase, no uncertainty: the robot keeps
+    sigma0 from everyone while it moves, and a collision finds it captured: its capture
+    point on the CoP, the CoP inside the last support foot."""
+    prof = profile("paper")
+    r = run_episode(EpisodeConfig(M=M, Z=Z, seed=seed, phase=phase))
+    s, tr = r.summary, r.trace
+    d, moving = _distances(r), _moving(r)
+    event("collided at rest" if s["collided"] else "no collision")
+    if s["collided"]:
+        assert s["at_rest_at_collision"]
+        assert not moving[-1]
+        half = np.array([prof.foot_length_m, prof.foot_width_m]) / 2
+        assert np.all(np.abs(tr["cop"][-1] - tr["support"][-1]) <= half + 1e-6)
+        d, moving = d[:-1], moving[:-1]
+    assert np.all(d[moving] >= SIGMA0)
 
 
 def test_a_wall_too_wide_to_pass_stops_the_robot_before_it() -> None:

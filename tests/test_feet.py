@@ -1,0 +1,72 @@
+"""The foot scheduler: where each sole goes, tick by tick, from the plan's support phases."""
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from planner.gait import LEFT, RIGHT
+from planner.plan import SupportPhase
+from wbc.tracker import FootScheduler
+
+DT = 0.005  # IK tick [s]
+LIFTOFF, TOUCHDOWN = 0.1, 0.8  # the single support of one step [s]
+STANCE = (0.0, -0.085)  # right foot [m]
+LEFT_START = (-0.2, 0.085)
+WIDTH = 0.17  # stance width [m]
+
+
+def _ticks(t0: float, t1: float) -> np.ndarray:
+    return np.round(np.arange(t0 + DT, t1 + DT / 2, DT), 9)
+
+
+def _scheduler() -> FootScheduler:
+    return FootScheduler(np.array([*LEFT_START, 0.0]), np.array([*STANCE, 0.0]), WIDTH)
+
+
+def test_the_stance_foot_stays_and_the_other_lands_on_its_footstep() -> None:
+    feet = _scheduler()
+    phase = SupportPhase(RIGHT, STANCE, LIFTOFF, TOUCHDOWN, (0.3, 0.085))
+    for t in _ticks(0.0, 1.0):
+        f = feet.targets(t, phase)
+        np.testing.assert_array_equal(f.right_m, [*STANCE, 0.0])
+        assert f.right_contact
+        assert f.left_contact == (not LIFTOFF < t < TOUCHDOWN - 1e-9)
+        assert f.left_m[2] >= 0.0 and (f.left_m[2] > 0.0) == (not f.left_contact)
+    np.testing.assert_allclose(f.left_m, [0.3, 0.085, 0.0], atol=1e-12)
+    nxt = SupportPhase(LEFT, (0.3, 0.085), 1.0, 1.7, (0.6, -0.085))
+    f = feet.targets(1.0 + DT, nxt)
+    np.testing.assert_allclose(f.left_m, [0.3, 0.085, 0.0])
+    assert f.left_contact and not f.right_contact
+
+
+def test_a_plan_that_ends_on_one_support_sets_the_other_foot_down_beside_it() -> None:
+    feet = _scheduler()
+    phase = SupportPhase(RIGHT, STANCE, LIFTOFF, TOUCHDOWN, None)
+    for t in _ticks(0.0, 1.5):
+        f = feet.targets(t, phase)
+    assert f.left_contact and f.right_contact
+    np.testing.assert_allclose(f.left_m, [STANCE[0], STANCE[1] + WIDTH, 0.0], atol=1e-12)
+
+
+@settings(max_examples=60, derandomize=True, deadline=None)
+@given(at_s=st.floats(0.02, 0.45), x=st.floats(-0.3, 0.45), y=st.floats(0.05, 0.4))
+def test_a_moved_footstep_bends_the_swing_without_a_jump(at_s: float, x: float,
+                                                         y: float) -> None:
+    """A re-plan moves the footstep ``at_s`` into the single support: the foot goes on from
+    where it is, with its velocity (C1 at the tick), stays above the floor and lands on the
+    new footstep at the support's end."""
+    feet = _scheduler()
+    t_move = round(LIFTOFF + DT * round(at_s / DT), 9)
+    first = SupportPhase(RIGHT, STANCE, LIFTOFF, TOUCHDOWN, (0.3, 0.085))
+    moved = SupportPhase(RIGHT, STANCE, LIFTOFF, TOUCHDOWN, (x, y))
+    before = np.array([feet.targets(t, first).left_m for t in _ticks(0.0, t_move)])
+    after = np.array([feet.targets(t, moved).left_m for t in _ticks(t_move, TOUCHDOWN)])
+    path = np.vstack((before, after))
+    step = np.diff(path, axis=0)  # [m per tick]
+    k = len(before) - 1  # the last tick of the first plan
+    # C1 across the re-plan: the first move under the new plan is the last one under the
+    # old plan, up to the quintic's acceleration and jerk over one tick (< 1 mm here).
+    assert np.linalg.norm(step[k] - step[k - 1]) < 1e-3
+    assert np.linalg.norm(step[k]) < np.linalg.norm(step[k - 1]) + 1e-3
+    assert np.all(path[:, 2] >= 0.0)
+    np.testing.assert_allclose(path[-1], [x, y, 0.0], atol=1e-12)

@@ -3,14 +3,17 @@
 - CoM height ``h``: the description's walking height (0.87 m for Talos: knees at ~0.91 rad,
   bent without a deep crouch, as the 0.40 m steps of the study need), realised by
   ``models.posture.walking_posture``.
-- Foot rectangle for the CoP: the sole boxes less a 3 cm margin along x and 2 cm along y on
-  each side (0.15 x 0.09 m), so that the stabiliser keeps some authority when the plan's
+- Foot rectangle for the CoP: the sole boxes less a 4 cm margin along x and 3 cm along y on
+  each side (0.13 x 0.07 m), so that the stabiliser keeps some authority when the plan's
   CoP sits on the rectangle's edge: the body's ZMP departs from the LIPM's CoP by the swing
-  leg's momentum, and the real footsteps land 1 to 3 cm off the plan's. Measured in MuJoCo
-  (issue 7, docs/results/validation.md): over 170 crowd episodes, stops that ended in a
-  fall before any contact, or after a contact that found the body on one sole, went from 21
-  with 2 cm / 1 cm margins to 12 with 3 cm / 2 cm; the falls come at the end of stops
-  planned with the CoP held on an edge.
+  leg's angular momentum (the measured ZMP swings from toe to heel, +-9 cm, in every single
+  support of the straight walk), and the real footsteps land 1 to 4 cm off the plan's.
+  Measured in MuJoCo (issue 7, docs/results/validation.md): over 170 crowd episodes, stops
+  that ended in a fall before any contact, or after a contact that found the body on one
+  sole: 21 with 2 cm / 1 cm margins, 12 with 3 cm / 2 cm, 5 with 4 cm / 3 cm, 3 with
+  5 cm / 4 cm; collision-free plans 29, 29, 28 and 23 (none fell). 4 cm / 3 cm keeps the
+  planner's evasion; 5 cm / 4 cm loses it (the 20 crowds of the issue then all collide).
+  The falls come at the end of stops planned with the CoP held on an edge.
 - Leg stride (CoM reach, constraint (6)): along x, the horizontal hip-to-ankle distance that
   keeps the leg at 97 % of its length at the walking hip height,
   ``sqrt((0.97 L)^2 - (z_hip - z_ankle)^2)``; along y, the hip's lateral offset plus half of it.
@@ -34,7 +37,7 @@ from models.pinocchio_model import load
 from models.posture import walking_posture
 from planner.params import RobotProfile, StepRegion
 
-SOLE_MARGIN_M = (0.03, 0.02)
+SOLE_MARGIN_M = (0.04, 0.03)
 TERMINAL_COP_HALF_M = (0.02, 0.02)
 STRETCH = 0.97
 

@@ -137,14 +137,17 @@ def test_where_the_reduced_model_stops_the_humanoid_stands_until_touched() -> No
     assert abs(tr["base_height"][k] - tr["base_height"][40]) < 0.03
 
 
-@pytest.mark.parametrize(("seed", "standing"), [(7, False), (8, True)])
+@pytest.mark.parametrize(("seed", "M", "standing"),
+                         [(7, 4, False), (8, 4, True), (13, 4, True), (58, 4, True),
+                          (28, 1, True)])
 def test_where_the_reduced_model_stops_the_humanoid_does_not_fall_before_contact(
-        seed: int, standing: bool) -> None:
-    """Z = 16, M = 4, seeds 7 and 8: stops that ended in a fall before any contact with the
-    CoP rectangle 2 cm / 1 cm inside the soles (the "talos" profile has 3 cm / 2 cm). The
-    body stops, and falls only once a pedestrian has walked into it; in seed 7 it then stood
-    on one sole, its other foot lifted."""
-    config = EpisodeConfig(M=4, Z=16, seed=seed, profile="talos")
+        seed: int, M: int, standing: bool) -> None:
+    """Z = 16: stops that ended in a fall before any contact with the CoP rectangle 2 cm /
+    1 cm inside the soles (seeds 7 and 8, M 4), or 3 cm / 2 cm (seeds 58, M 4, and 28, M 1),
+    or after a contact that found the body on one sole (seed 13, M 4); the "talos" profile
+    has 4 cm / 3 cm. The body stops, and falls only once a pedestrian has walked into it; in
+    seed 7 it is on one sole when touched, its other foot lifted."""
+    config = EpisodeConfig(M=M, Z=16, seed=seed, profile="talos")
     s = run_episode(config, body=full_body(config)).summary
     assert s["reduced"]["collided"] and s["reduced"]["at_rest_at_collision"]
     assert s["pedestrian_contact_time"] is not None and not s["diverged"]

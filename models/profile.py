@@ -6,7 +6,7 @@
 - Foot rectangle for the CoP: the sole boxes less a 4 cm margin along x and 3 cm along y on
   each side (0.13 x 0.07 m), so that the stabiliser keeps some authority when the plan's
   CoP sits on the rectangle's edge: the body's ZMP departs from the LIPM's CoP by the swing
-  leg's angular momentum (the measured ZMP swings from toe to heel, +-9 cm, in every single
+  leg's angular momentum (the measured ZMP swings from toe to heel, +9 to -12 cm, in every single
   support of the straight walk), and the real footsteps land 1 to 4 cm off the plan's.
   Measured in MuJoCo (issue 7, docs/results/validation.md): over 170 crowd episodes, stops
   that ended in a fall before any contact, or after a contact that found the body on one

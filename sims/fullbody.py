@@ -394,5 +394,3 @@ class _BodyLog:
     collision: tuple | None = None
     robot_t: list = field(default_factory=list)  # the measured body for recordings
     robot_q: list = field(default_factory=list)
-
-

@@ -44,6 +44,7 @@ class KinematicEpisodeBody:
         self.every = max(1, round(1.0 / (ROBOT_RATE_HZ * s.ik.dt_s)))
         self.rows: list[np.ndarray] = [self.kin.q.copy()]
         self.wall_ik = 0.0
+        self.message: str | None = None  # why the IK failed, if it did
 
     def advance(self, t_s: float, x: np.ndarray, u: np.ndarray, phase: SupportPhase,
                 plan_at_rest: bool) -> str | None:
@@ -64,8 +65,8 @@ class KinematicEpisodeBody:
     def summary(self, wall_s: float) -> dict:
         log = self.kin.log
         com = np.array(log.com_error_m) if log.com_error_m else np.zeros(1)
-        return {"fell": False, "fall_time": None, "fall_reason": getattr(self, "message", None),
-                "diverged": hasattr(self, "message"), "pedestrian_contact_time": None,
+        return {"fell": False, "fall_time": None, "fall_reason": self.message,
+                "diverged": self.message is not None, "pedestrian_contact_time": None,
                 "pedestrian_contact_bodies": [], "com_error_max": float(com.max()),
                 "com_error_median": float(np.median(com)),
                 "foot_error_max": float(max(log.foot_error_m, default=0.0)),

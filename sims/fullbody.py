@@ -8,12 +8,14 @@ episode also carries the reduced model's verdict of the same plans.
 
 Stabiliser (``--no-stabilizer`` turns it off): divergent-component-of-motion feedback on the
 IK's CoM target, ``c_cmd = c_ref + k (xi_ref - xi_measured)`` on x and y, with the measured
-CoM and CoM velocity of MuJoCo and ``k = dcm_gain = 0.5``: when the body lags behind the plan
+CoM and CoM velocity of MuJoCo and ``k = dcm_gain = 0.6``: when the body lags behind the plan
 its CoM target moves further ahead, which moves the ZMP back under the plan's CoP.
 
-At rest (the plan over, both feet down) the body's CoM reference moves from the plan's
-captured CoM, which sits on an edge of one foot, to the middle of both feet; the CoM tracking
-error is measured against this body reference (the plan itself while walking).
+When the plan stops, the body's CoM reference departs from it (``sims.standing``): at rest on
+both feet it moves to the middle of the feet, and a plan that stops on one support has its
+capture point shifted into the real stance sole, which can have landed centimetres off the
+plan's footstep. The CoM tracking error is measured against this body reference (the plan
+itself while walking).
 
 At the first pedestrian contact the verdict records whether the body stood on both soles
 (``standing_at_contact``; its CoM may still be moving to the middle of the feet) and whether
@@ -39,6 +41,7 @@ from models.mujoco_model import MujocoRobot, PhysicsSettings, build
 from models.pedestrians import place, robot_contacts
 from models.pinocchio_model import load
 from models.posture import walking_posture
+from planner.gait import BOTH
 from planner.params import RobotProfile
 from planner.plan import SupportPhase
 from sims.crowd import Crowd
@@ -49,6 +52,7 @@ from sims.ground import (
     rectangle_margin,
     sole_corners,
 )
+from sims.standing import StandingReference
 from wbc.ik import IkError, IkSettings
 from wbc.tracker import WholeBodyTracker
 
@@ -59,6 +63,9 @@ class FullBodySettings:
     dcm_gain: float = 0.6
     max_correction_m: float = 0.1  # bound on the stabiliser's shift of the CoM target [m]
     standing_rate: float = 4.0  # of the CoM's move to the middle of the feet at rest [rad/s]
+    #: A plan that stops on one support is captured inside the real stance sole
+    #: (``sims.standing``).
+    capture_on_real_sole: bool = True
     #: Robot-pedestrian contacts are scanned at every physics step once someone is this close
     #: to the CoM (capsule radius 0.25 m + the arms' reach, with room) [m].
     contact_scan_m: float = 1.5
@@ -103,8 +110,8 @@ class PhysicsBody:
         self._contact_start: list[np.ndarray | None] = [None, None]
         self._soles_down = (True, True)  # after the last tick
         self._plan_at_rest = False
-        self._offset = np.zeros(2)  # standing offset of the CoM reference (see _stand) [m]
-        self._offset_rate = np.zeros(2)
+        self.standing = StandingReference((profile.foot_length_m, profile.foot_width_m),
+                                          s.standing_rate, s.capture_on_real_sole)
         self._nearest_person_m = float("inf")
         self._ticks = 0
         from sims.recording import ROBOT_RATE_HZ
@@ -152,8 +159,10 @@ class PhysicsBody:
         for i in range(1, self.ticks_per_sample + 1):
             t = t_s + i * dt
             a, b = tr.transition(i * dt)
-            c_ref = a[0] @ x.T + b[0] * u + self._offset
-            cd_ref = a[1] @ x.T + b[1] * u + self._offset_rate
+            c_plan = a[0] @ x.T + b[0] * u
+            cd_plan = a[1] @ x.T + b[1] * u
+            c_ref = c_plan + self.standing.offset_m
+            cd_ref = cd_plan + self.standing.rate_mps
             c_cmd = c_ref.copy()
             if s.stabilizer:
                 com, vel = self._measured  # after the previous tick's physics steps
@@ -169,7 +178,8 @@ class PhysicsBody:
                 self.q_ik, _ = tr.ik.step(self.q_ik, t)
             except IkError as e:
                 return self._end("diverged", f"IK failed: {e}")
-            self._stand(dt, c_ref - self._offset, feet, plan_at_rest)
+            self.standing.update(dt, c_plan, c_plan + cd_plan / self.omega, feet, phase,
+                                 plan_at_rest, self._real_sole(phase.side))
             w1 = time.perf_counter()
             self._send(self.q_ik)
             near = self.crowd.size and self._nearest_person_m < s.contact_scan_m
@@ -197,19 +207,13 @@ class PhysicsBody:
         """Times [s] and Pinocchio configurations of the measured body at ``ROBOT_RATE_HZ``."""
         return np.asarray(self.log.robot_t), self.log.robot_q
 
-    def _stand(self, dt: float, plan_com: np.ndarray, feet, plan_at_rest: bool) -> None:
-        """While the plan is over and both feet are down, move the body's CoM reference from
-        the plan's captured CoM to the middle of the feet (a critically damped offset, 4 rad/s);
-        back to the plan when walking resumes. The reduced model's captured state balances
-        on an edge of one foot, which a real body cannot hold for long."""
-        if plan_at_rest and feet.left_contact and feet.right_contact:
-            target = 0.5 * (feet.left_m[:2] + feet.right_m[:2]) - plan_com
-        else:
-            target = np.zeros(2)
-        w = self.settings.standing_rate
-        acc = w * w * (target - self._offset) - 2 * w * self._offset_rate
-        self._offset_rate = self._offset_rate + dt * acc
-        self._offset = self._offset + dt * self._offset_rate
+    def _real_sole(self, side: int) -> tuple[np.ndarray, np.ndarray] | None:
+        """MuJoCo's pose of the sole of ``side``, ``(centre (2,) [m], world_from_sole
+        (2, 2))``, when it is measured down after the last tick; else None."""
+        if side == BOTH or not self._soles_down[side]:
+            return None
+        b = self.sole_bodies[side]
+        return self.d.xpos[b][:2].copy(), self.d.xmat[b].reshape(3, 3)[:2, :2].copy()
 
     def _pedestrian_contacts(self, t: float) -> None:
         if self.log.contact_time is not None:

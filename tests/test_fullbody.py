@@ -137,19 +137,29 @@ def test_where_the_reduced_model_stops_the_humanoid_stands_until_touched() -> No
     assert abs(tr["base_height"][k] - tr["base_height"][40]) < 0.03
 
 
-@pytest.mark.parametrize(("seed", "M", "standing"),
-                         [(7, 4, False), (8, 4, True), (13, 4, True), (58, 4, True),
-                          (28, 1, True)])
-def test_where_the_reduced_model_stops_the_humanoid_does_not_fall_before_contact(
-        seed: int, M: int, standing: bool) -> None:
+@pytest.mark.parametrize(("seed", "M"), [(7, 4), (8, 4), (13, 4), (35, 4), (58, 4), (28, 1)])
+def test_where_the_reduced_model_stops_the_humanoid_stands_until_the_contact(
+        seed: int, M: int) -> None:
     """Z = 16: stops that ended in a fall before any contact with the CoP rectangle 2 cm /
     1 cm inside the soles (seeds 7 and 8, M 4), or 3 cm / 2 cm (seeds 58, M 4, and 28, M 1),
     or after a contact that found the body on one sole (seed 13, M 4); the "talos" profile
-    has 4 cm / 3 cm. The body stops, and falls only once a pedestrian has walked into it; in
-    seed 7 it is on one sole when touched, its other foot lifted."""
+    has 4 cm / 3 cm. Seeds 7 and 35 (M 4) are landing errors: the last footstep landed 5 cm
+    off the plan's, and before the capture point was shifted into the real stance sole the
+    body rolled over that sole's edge (seed 7 touched on one sole, seed 35 falling before
+    any contact). The body stops, and falls only once a pedestrian has walked into it."""
     config = EpisodeConfig(M=M, Z=16, seed=seed, profile="talos")
     s = run_episode(config, body=full_body(config)).summary
     assert s["reduced"]["collided"] and s["reduced"]["at_rest_at_collision"]
     assert s["pedestrian_contact_time"] is not None and not s["diverged"]
-    assert s["plan_at_rest_at_contact"] and s["standing_at_contact"] is standing
+    assert s["plan_at_rest_at_contact"] and s["standing_at_contact"]
     assert s["fall_time"] is None or s["fall_time"] > s["pedestrian_contact_time"]
+
+
+def test_without_the_capture_shift_the_body_rolls_over_the_real_soles_edge() -> None:
+    """Seed 7 (M 4, Z 16) with ``capture_on_real_sole`` off: the plan's capture point lies
+    past the outer edge of the real stance sole, the other foot never reaches the floor, and
+    the pedestrian finds the body on one sole."""
+    config = EpisodeConfig(M=4, Z=16, seed=7, profile="talos")
+    settings = FullBodySettings(capture_on_real_sole=False)
+    s = run_episode(config, body=full_body(config, settings=settings)).summary
+    assert s["plan_at_rest_at_contact"] and s["standing_at_contact"] is False

@@ -1,12 +1,13 @@
 """The foot scheduler: where each sole goes, tick by tick, from the plan's support phases."""
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planner.gait import LEFT, RIGHT
 from planner.plan import SupportPhase
-from wbc.tracker import FootScheduler
+from wbc.tracker import SET_DOWN_S, FootScheduler
 
 DT = 0.005  # IK tick [s]
 LIFTOFF, TOUCHDOWN = 0.1, 0.8  # the single support of one step [s]
@@ -40,12 +41,23 @@ def test_the_stance_foot_stays_and_the_other_lands_on_its_footstep() -> None:
 
 
 def test_a_plan_that_ends_on_one_support_sets_the_other_foot_down_beside_it() -> None:
+    """Within ``SET_DOWN_S`` of the lift-off, not at the support's nominal end."""
     feet = _scheduler()
     phase = SupportPhase(RIGHT, STANCE, LIFTOFF, TOUCHDOWN, None)
+    beside = [STANCE[0], STANCE[1] + WIDTH, 0.0]
+    landed = LIFTOFF + SET_DOWN_S
     for t in _ticks(0.0, 1.5):
         f = feet.targets(t, phase)
+        assert f.left_contact == (not LIFTOFF < t < landed - 1e-9)
+        assert (f.left_m[2] > 0.0) == (not f.left_contact)
+        if t >= landed - 1e-9:
+            np.testing.assert_allclose(f.left_m, beside, atol=1e-12)
     assert f.left_contact and f.right_contact
-    np.testing.assert_allclose(f.left_m, [STANCE[0], STANCE[1] + WIDTH, 0.0], atol=1e-12)
+
+
+def test_a_set_down_that_is_not_positive_is_refused() -> None:
+    with pytest.raises(ValueError, match=r"^set_down_s: expected > 0 s, received 0.0$"):
+        FootScheduler(np.zeros(3), np.zeros(3), WIDTH, set_down_s=0.0)
 
 
 @settings(max_examples=60, derandomize=True, deadline=None)

@@ -6,7 +6,9 @@ interpolated linearly; its height is the profile's CoM height. The feet follow t
 support phases: the stance foot stays on its footstep, the other one swings from where it
 lifted off to the plan's next footstep (``wbc.swing``), retargeted without a jump when a new
 plan moves that footstep, and set down beside the stance foot when the plan places no next
-footstep (the robot ends captured there). Feet stay parallel to the walking direction.
+footstep (the robot ends captured there). That last swing lands ``SET_DOWN_S`` after its
+lift-off rather than at the support's nominal end, so that a robot stopped by the plan
+stands on both feet sooner. Feet stay parallel to the walking direction.
 """
 
 from __future__ import annotations
@@ -25,6 +27,12 @@ from planner.plan import SupportPhase
 from wbc.ik import DifferentialIk, IkError, IkSettings
 from wbc.swing import SwingTrajectory
 
+#: Duration of the swing that sets the free foot down beside the stance foot when the plan
+#: ends captured on one support [s] (the nominal single support lasts 0.7 s). Measured on
+#: 250 full-body crowd episodes: with the nominal end, 4 of the 5 stops that disagreed with
+#: the reduced model were touched by a pedestrian while that foot was still in the air.
+SET_DOWN_S = 0.4
+
 
 @dataclass
 class FootTargets:
@@ -39,10 +47,14 @@ class FootTargets:
 class FootScheduler:
     """Where each sole should be, tick by tick, from the support phases of the plan."""
 
-    def __init__(self, left_m: np.ndarray, right_m: np.ndarray, stance_width_m: float) -> None:
+    def __init__(self, left_m: np.ndarray, right_m: np.ndarray, stance_width_m: float,
+                 set_down_s: float = SET_DOWN_S) -> None:
+        if set_down_s <= 0:
+            raise ValueError(f"set_down_s: expected > 0 s, received {set_down_s!r}")
         self.contact = {LEFT: np.asarray(left_m, float)[:2].copy(),
                         RIGHT: np.asarray(right_m, float)[:2].copy()}
         self.stance_width_m = stance_width_m
+        self.set_down_s = set_down_s
         self.swing: SwingTrajectory | None = None
         self._swing_key: tuple | None = None
 
@@ -57,6 +69,8 @@ class FootScheduler:
         target = (np.asarray(phase.next_m, float) if phase.next_m is not None else
                   self.contact[stance] + np.array([0.0, sign * self.stance_width_m]))
         touchdown = phase.touchdown_s
+        if phase.next_m is None and touchdown is not None:
+            touchdown = min(touchdown, phase.liftoff_s + self.set_down_s)
         positions = {stance: np.array([*self.contact[stance], 0.0])}
         in_contact = {stance: True, other: True}
         if t_s <= phase.liftoff_s or touchdown is None:
@@ -70,7 +84,7 @@ class FootScheduler:
             else:
                 self.swing.retarget(t_s, target)
             positions[other] = self.swing.position(t_s)
-            if t_s >= touchdown - 1e-9:
+            if t_s >= self.swing.touchdown_s - 1e-9:
                 self.contact[other] = target.copy()
             else:
                 in_contact[other] = False

@@ -12,8 +12,9 @@ What the builder does to the URDF, and why:
   thick, its bottom face on the sole frame) with friction 1.
 - Contacts: the robot collides with the floor and with pedestrians, never with itself;
   pedestrians touch only the robot (contype/conaffinity bits below).
-- Position servos on every actuated joint: kp from the description's groups (1e4 on legs and
-  torso, 500 on arms), ``dampratio`` 1; joint damping 1, frictionloss 1, armature 0.1
+- Position servos on every actuated joint: kp from the description's groups (3e4 on legs and
+  torso, 500 on arms; the issue's 1e4 walked with one DCM gain of the four tried, 3e4 with
+  all four), ``dampratio`` 1; joint damping 1, frictionloss 1, armature 0.1
   (legs, torso) or 0.01; time step 1 ms, implicitfast integrator. These hold the 90 kg
   Talos in its walking posture; menagerie's kp 1000 on the legs does not (issue 7).
 """

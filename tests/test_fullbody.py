@@ -137,7 +137,8 @@ def test_where_the_reduced_model_stops_the_humanoid_stands_until_touched() -> No
     assert abs(tr["base_height"][k] - tr["base_height"][40]) < 0.03
 
 
-@pytest.mark.parametrize(("seed", "M"), [(7, 4), (8, 4), (13, 4), (35, 4), (58, 4), (28, 1)])
+@pytest.mark.parametrize(("seed", "M"), [(7, 4), (8, 4), (13, 4), (15, 4), (35, 4), (58, 4),
+                                        (83, 4), (28, 1)])
 def test_where_the_reduced_model_stops_the_humanoid_stands_until_the_contact(
         seed: int, M: int) -> None:
     """Z = 16: stops that ended in a fall before any contact with the CoP rectangle 2 cm /
@@ -146,7 +147,9 @@ def test_where_the_reduced_model_stops_the_humanoid_stands_until_the_contact(
     has 4 cm / 3 cm. Seeds 7 and 35 (M 4) are landing errors: the last footstep landed 5 cm
     off the plan's, and before the capture point was shifted into the real stance sole the
     body rolled over that sole's edge (seed 7 touched on one sole, seed 35 falling before
-    any contact). The body stops, and falls only once a pedestrian has walked into it."""
+    any contact). Seeds 15 and 83 (M 4) were touched while the free foot was still being set
+    down beside the stance foot, at the support's nominal end; it now lands 0.4 s after its
+    lift-off. The body stops, and falls only once a pedestrian has walked into it."""
     config = EpisodeConfig(M=M, Z=16, seed=seed, profile="talos")
     s = run_episode(config, body=full_body(config)).summary
     assert s["reduced"]["collided"] and s["reduced"]["at_rest_at_collision"]

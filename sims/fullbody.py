@@ -209,11 +209,12 @@ class PhysicsBody:
 
     def _real_sole(self, side: int) -> tuple[np.ndarray, np.ndarray] | None:
         """MuJoCo's pose of the sole of ``side``, ``(centre (2,) [m], world_from_sole
-        (2, 2))``, when it is measured down after the last tick; else None."""
+        (2, 2))``, when it is measured down after the last tick; else None. Views of the
+        MuJoCo data, valid until the next physics step."""
         if side == BOTH or not self._soles_down[side]:
             return None
         b = self.sole_bodies[side]
-        return self.d.xpos[b][:2].copy(), self.d.xmat[b].reshape(3, 3)[:2, :2].copy()
+        return self.d.xpos[b][:2], self.d.xmat[b].reshape(3, 3)[:2, :2]
 
     def _pedestrian_contacts(self, t: float) -> None:
         if self.log.contact_time is not None:

@@ -27,6 +27,8 @@ from planner.gait import BOTH
 from planner.plan import SupportPhase
 from wbc.tracker import FootTargets
 
+_NO_SHIFT = np.zeros(2)  # never written to
+
 
 def shift_into_rectangle(point_m: np.ndarray, centre_m: np.ndarray,
                          world_from_rect: np.ndarray, half_size_m: np.ndarray) -> np.ndarray:
@@ -50,7 +52,7 @@ class StandingReference:
         self.capture_on_real_sole = capture_on_real_sole
         self.offset_m = np.zeros(2)
         self.rate_mps = np.zeros(2)
-        self._capture_shift = np.zeros(2)
+        self._capture_shift = _NO_SHIFT
 
     def update(self, dt_s: float, plan_com_m: np.ndarray, plan_dcm_m: np.ndarray,
                feet: FootTargets, phase: SupportPhase, plan_at_rest: bool,
@@ -66,8 +68,7 @@ class StandingReference:
                                                            self.half_size_m)
             target = self._capture_shift
         else:
-            self._capture_shift = np.zeros(2)
-            target = self._capture_shift
+            self._capture_shift = target = _NO_SHIFT
         w = self.rate_rad_s
         acc = w * w * (target - self.offset_m) - 2 * w * self.rate_mps
         self.rate_mps = self.rate_mps + dt_s * acc

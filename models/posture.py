@@ -1,5 +1,9 @@
 """The walking posture: the SRDF's half-sitting with the CoM lowered to the walking height.
 
+Half-sitting is first moved ``LIMIT_MARGIN_RAD`` inside every joint's limits (only Talos's
+grippers sit on a limit: they open by 0.05 rad), so that the IK's joint limits are inactive
+while it holds this posture.
+
 Solved by Gauss-Newton on Pinocchio's kinematics: both soles flat on the floor where
 half-sitting puts them, the base stays upright, the CoM goes to ``com_height_m`` right above
 the midpoint of the soles (where the reduced model starts); the least-norm step keeps the
@@ -13,11 +17,15 @@ import pinocchio as pin
 
 from models.pinocchio_model import PinocchioRobot
 
+LIMIT_MARGIN_RAD = 0.05
+
 
 def walking_posture(robot: PinocchioRobot, com_height_m: float, iterations: int = 50,
                     tol: float = 1e-10) -> np.ndarray:
     model, data = robot.model, robot.data()
     q = robot.q_initial.copy()
+    np.clip(q[7:], model.lowerPositionLimit[7:] + LIMIT_MARGIN_RAD,
+            model.upperPositionLimit[7:] - LIMIT_MARGIN_RAD, out=q[7:])
     pin.framesForwardKinematics(model, data, q)
     # Soles flat on the floor where half-sitting puts them (the SRDF's soles roll 1.7 mrad).
     world_from_left = pin.SE3(np.eye(3), data.oMf[robot.left_sole].translation * [1, 1, 0])

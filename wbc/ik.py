@@ -7,15 +7,27 @@ Over the joint velocity ``v (nv,)`` of the floating-base model, for one tick of 
                 for every actuated joint j (position and velocity limits)
 
 with the tasks of ``wbc.tasks`` (CoM, both feet, base orientation, posture) and a small
-damping ``mu``. The QP is dense (38 unknowns for Talos) with box constraints, solved by
-proxsuite warm-started from the previous tick. Kinematics, Jacobians and the QP matrices are
-written into preallocated data; the model is never modified (model/data split).
+damping ``mu``. The QP is dense (38 unknowns for Talos) with box constraints. ``H`` is
+positive definite (``mu > 0``), so when the unconstrained optimum ``v* = -H^-1 g`` lies in
+the box it is the QP's solution (the KKT conditions hold with zero multipliers); the walking
+posture keeps every joint off its limits, and that is most ticks. The other ticks are solved
+by proxsuite, warm-started from its previous result (``solve_unconstrained_first = False``
+sends every tick to proxsuite).
+
+Assembly: the tasks with dense Jacobians are stacked into ``J (18, nv)`` and ``r (18,)``
+(3 CoM rows, 6 per foot, 3 of the base), so that ``H = mu I + J^T W J + w_p I_joints`` and
+``g = -J^T W r - w_p r_p`` cost two matrix products per tick, ``W`` the rows' weights; the
+posture task (``J = [0 I]``) only adds to the joint diagonal. Each task's own
+``Task.accumulate`` is the reference this assembly is tested against. Kinematics, Jacobians
+and the QP matrices are written into preallocated arrays; the model is never modified
+(model/data split).
 """
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 import pinocchio as pin
@@ -37,6 +49,8 @@ class IkSettings:
     #: Share of the URDF velocity limits the IK may use.
     velocity_margin: float = 0.95
     qp_max_iter: int = 200
+    #: Take the unconstrained optimum when it lies in the box; proxsuite solves the rest.
+    solve_unconstrained_first: bool = True
 
     def __post_init__(self) -> None:
         require(0 < self.dt_s <= 0.05, "dt_s", "in (0, 0.05] s", self.dt_s)
@@ -53,11 +67,43 @@ class IkError(RuntimeError):
         self.qp = qp
 
 
+@dataclass(frozen=True)
+class IkQp:
+    """``min 1/2 v^T H v + g^T v  s.t.  lo <= v <= hi`` over ``v (nv,)``: ``h (nv, nv)``,
+    ``g (nv,)``, ``lo (nv,)``, ``hi (nv,)`` [rad/s, m/s]; the floating base's bounds are
+    +-1e20 (none)."""
+
+    h: np.ndarray
+    g: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+
+
 @dataclass
 class TickTimes:
     kinematics_s: float = 0.0
     assembly_s: float = 0.0
     solve_s: float = 0.0
+
+
+def polish(qp: IkQp, v: np.ndarray, tol: float = 1e-7) -> np.ndarray:
+    """``v`` re-solved exactly on its active set, or ``v`` itself if that fails the KKT test.
+
+    The bounds that ``v`` touches (within ``tol``) are fixed and the free unknowns solve
+    ``H_ff v_f = -(g_f + H_fa v_a)``; the result is kept when it stays inside the box and
+    every multiplier ``z = -(H v + g)`` points out of its bound. Besides the accuracy, this
+    makes proxsuite's answer reproducible: its kernels round differently from run to run
+    (by about 1e-13), while the active set they find is the same.
+    """
+    at_lo, at_hi = v <= qp.lo + tol, v >= qp.hi - tol
+    free = ~(at_lo | at_hi)
+    x = np.where(at_lo, qp.lo, np.where(at_hi, qp.hi, 0.0))
+    rhs = -(qp.g[free] + qp.h[np.ix_(free, ~free)] @ x[~free])
+    x[free] = np.linalg.solve(qp.h[np.ix_(free, free)], rhs)
+    z = -(qp.h @ x + qp.g)
+    inside = bool(np.all(x[free] >= qp.lo[free]) and np.all(x[free] <= qp.hi[free]))
+    signs = bool(np.all(z[at_hi] >= -tol) and np.all(z[at_lo] <= tol))
+    return x if inside and signs else v
 
 
 class DifferentialIk:
@@ -78,6 +124,15 @@ class DifferentialIk:
         nv = self.model.nv
         self._h = np.zeros((nv, nv))
         self._g = np.zeros(nv)
+        # The stacked tasks: their rows of J and r, and each row's weight and gain / dt.
+        self._stacked: tuple[Task, ...] = (self.com, self.left, self.right, self.base)
+        rows = np.cumsum([0, *(t.dim for t in self._stacked)])
+        self._rows = [slice(a, b) for a, b in pairwise(rows)]
+        self._j = np.zeros((rows[-1], nv))
+        self._r = np.zeros(rows[-1])
+        self._wjt = np.zeros((nv, rows[-1]))
+        self._w = np.concatenate([np.full(t.dim, t.weight) for t in self._stacked])
+        self._r_scale = np.concatenate([np.full(t.dim, t.gain / s.dt_s) for t in self._stacked])
         self._lo = np.full(nv, -1e20)
         self._hi = np.full(nv, 1e20)
         self._vmax = s.velocity_margin * self.model.velocityLimit[6:]
@@ -88,12 +143,15 @@ class DifferentialIk:
         self._qp.settings.max_iter = s.qp_max_iter
         self._qp.settings.verbose = False
         self._initialised = False
+        self._v_free = np.zeros(nv)
         self.times = TickTimes()
+        self.unconstrained_ticks = 0  # ticks solved without proxsuite (diagnostics)
 
-    def velocity(self, q: np.ndarray, t_s: float | None = None) -> np.ndarray:
-        """The joint velocity ``v (nv,)`` of the next tick from ``q (nq,)``; targets must be set.
+    def assemble(self, q: np.ndarray, t_s: float | None = None) -> IkQp:
+        """The QP of the tick from ``q (nq,)``; targets must be set. Its arrays are the IK's
+        own, overwritten by the next tick.
 
-        Raises ``IkError`` naming the task whose target is not finite, or when the QP fails.
+        Raises ``IkError`` naming the task whose target is not finite.
         """
         model, data, dt = self.model, self.data, self.settings.dt_s
         t0 = time.perf_counter()
@@ -101,36 +159,62 @@ class DifferentialIk:
         pin.updateFramePlacements(model, data)
         pin.jacobianCenterOfMass(model, data, False)
         t1 = time.perf_counter()
-        h, g = self._h, self._g
-        h[:] = 0.0
-        np.fill_diagonal(h, self.settings.damping)
-        g[:] = 0.0
-        for task in self.tasks:
-            r = task.accumulate(model, data, q, dt, h, g)
-            if not np.isfinite(r).all():
-                when = "" if t_s is None else f" at t = {t_s:.3f} s"
-                raise IkError(f"{task.name} task: target is not finite{when}", task.name)
+        h, g, j, r, wjt = self._h, self._g, self._j, self._r, self._wjt
+        for task, rows in zip(self._stacked, self._rows, strict=True):
+            j[rows] = task.jacobian(model, data, q)
+            r[rows] = task.error(model, data, q)
+        r *= self._r_scale
+        np.multiply(j.T, self._w, out=wjt)
+        np.matmul(wjt, j, out=h)
+        np.matmul(wjt, r, out=g)
+        np.negative(g, out=g)
+        h.flat[::h.shape[0] + 1] += self.settings.damping
+        r_posture = self.posture.accumulate(model, data, q, dt, h, g)
+        if not (np.isfinite(r).all() and np.isfinite(r_posture).all()):
+            self._raise_not_finite(r, r_posture, t_s)
         joints = q[7:]
         np.maximum(-self._vmax, (self._qmin - joints) / dt, out=self._lo[6:])
         np.minimum(self._vmax, (self._qmax - joints) / dt, out=self._hi[6:])
-        t2 = time.perf_counter()
-        qp = self._qp
+        self.times.kinematics_s, self.times.assembly_s = t1 - t0, time.perf_counter() - t1
+        return IkQp(h, g, self._lo, self._hi)
+
+    def velocity(self, q: np.ndarray, t_s: float | None = None) -> np.ndarray:
+        """The joint velocity ``v (nv,)`` of the next tick from ``q (nq,)``; targets must be set.
+
+        Raises ``IkError`` naming the task whose target is not finite, or when the QP fails
+        (carrying proxsuite's QP).
+        """
+        qp = self.assemble(q, t_s)
+        t0 = time.perf_counter()
+        if self.settings.solve_unconstrained_first:
+            v = np.linalg.solve(qp.h, np.negative(qp.g, out=self._v_free))
+            if (v[6:] >= qp.lo[6:]).all() and (v[6:] <= qp.hi[6:]).all():
+                self.times.solve_s = time.perf_counter() - t0
+                self.unconstrained_ticks += 1
+                return v
+        solver = self._qp
         if self._initialised:
-            qp.settings.initial_guess = proxsuite.proxqp.WARM_START_WITH_PREVIOUS_RESULT
-            qp.update(H=h, g=g, l_box=self._lo, u_box=self._hi)
+            solver.settings.initial_guess = proxsuite.proxqp.WARM_START_WITH_PREVIOUS_RESULT
+            solver.update(H=qp.h, g=qp.g, l_box=qp.lo, u_box=qp.hi)
         else:
-            qp.init(h, g, None, None, None, None, None, self._lo, self._hi)
+            solver.init(qp.h, qp.g, None, None, None, None, None, qp.lo, qp.hi)
             self._initialised = True
-        qp.solve()
-        t3 = time.perf_counter()
-        self.times.kinematics_s, self.times.assembly_s, self.times.solve_s = (
-            t1 - t0, t2 - t1, t3 - t2)
-        status = qp.results.info.status
-        v = qp.results.x
+        solver.solve()
+        self.times.solve_s = time.perf_counter() - t0
+        status = solver.results.info.status
+        v = solver.results.x
         if status != proxsuite.proxqp.PROXQP_SOLVED or not np.all(np.isfinite(v)):
             self._initialised = False
-            raise IkError(f"IK QP failed ({status}) at t = {t_s}", None, qp)
-        return np.array(v)
+            raise IkError(f"IK QP failed ({status}) at t = {t_s}", None, solver)
+        return polish(qp, np.array(v))
+
+    def _raise_not_finite(self, r: np.ndarray, r_posture: np.ndarray,
+                          t_s: float | None) -> None:
+        when = "" if t_s is None else f" at t = {t_s:.3f} s"
+        residuals = [r[rows] for rows in self._rows] + [r_posture]
+        for task, values in zip((*self._stacked, self.posture), residuals, strict=True):
+            if not np.isfinite(values).all():
+                raise IkError(f"{task.name} task: target is not finite{when}", task.name)
 
     def step(self, q: np.ndarray, t_s: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Kinematic mode: ``(q_next, v)`` with ``q_next = q (+) v dt``."""

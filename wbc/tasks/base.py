@@ -16,7 +16,8 @@ import pinocchio as pin
 
 
 class Task(ABC):
-    """A weighted task; ``dim`` rows. Kinematics must be up to date in ``data``."""
+    """A weighted task; ``dim`` rows. Frame placements, joint Jacobians and the CoM with its
+    Jacobian must be up to date in ``data`` (``DifferentialIk.velocity`` computes them)."""
 
     name: str
     dim: int

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 
 from wbc.tasks.base import Task
 
@@ -20,7 +19,7 @@ class ComTask(Task):
         self.target_m[:] = position_m
 
     def jacobian(self, model, data, q):
-        return pin.jacobianCenterOfMass(model, data, q, False)
+        return data.Jcom
 
     def error(self, model, data, q):
         return self.target_m - data.com[0]

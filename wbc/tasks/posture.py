@@ -18,6 +18,7 @@ class PostureTask(Task):
         self.q_ref = q_ref.copy()
         self._j = np.zeros((self.dim, model.nv))
         self._j[:, 6:] = np.eye(self.dim)
+        self._diagonal = np.arange(6, model.nv) * (model.nv + 1)  # flat indices of H's joints
 
     def jacobian(self, model, data, q):
         return self._j
@@ -28,7 +29,6 @@ class PostureTask(Task):
     def accumulate(self, model, data, q, dt_s, h, g):
         """``J = [0 I]``: the products reduce to the joint block's diagonal."""
         r = self.error(model, data, q) * (self.gain / dt_s)
-        idx = np.arange(6, model.nv)
-        h[idx, idx] += self.weight
+        h.flat[self._diagonal] += self.weight
         g[6:] -= self.weight * r
         return r

@@ -176,13 +176,14 @@ def bench_fullbody(seconds: float = 10.0) -> dict:
     config = EpisodeConfig(M=4, Z=0, profile="talos", duration=seconds)
     r = run_episode(config, body=lambda crowd: PhysicsBody(prof, crowd, 0.1))
     s = r.summary
-    wall = s["wall_s"]
+    wall = s["wall_s"] - s["setup_s"]
     planning = sum(rec.wall_s for rec in r.replans)
     rest = wall - s["physics_s"] - s["ik_s"] - planning
     print(f"{seconds:.0f} s crowd-free walk on Talos (1 ms physics, 200 Hz IK), fell: {s['fell']}")
+    print(f"  set-up {s['setup_s']:.2f} s (models, walking posture, settling), then")
     print(f"  wall {wall:.2f} s: physics {s['physics_s']:.2f} s, IK {s['ik_s']:.2f} s, "
           f"planning {planning:.3f} s, checks and logging {rest:.2f} s")
     print(f"  real-time factor {s['realtime_factor']:.2f} (physics alone "
           f"{seconds / s['physics_s']:.1f})")
     return {"realtime_factor": s["realtime_factor"], "physics_s": s["physics_s"],
-            "ik_s": s["ik_s"], "planning_s": planning, "wall_s": wall}
+            "ik_s": s["ik_s"], "planning_s": planning, "wall_s": wall, "setup_s": s["setup_s"]}

@@ -169,8 +169,11 @@ def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
     support_side = np.zeros(n_samples, dtype=np.int8)
     replanned = np.zeros(n_samples, dtype=bool)
     in_fallback = np.zeros(n_samples, dtype=bool)
+    setup_s = 0.0  # building the body (models, posture, settling): not part of its walk
     if callable(body):
+        setup_start = time.perf_counter()
         body = body(crowd)
+        setup_s = time.perf_counter() - setup_start
     body_active = body is not None
     reduced_collision = None
     velocities = crowd.velocities_mps
@@ -280,8 +283,9 @@ def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
         summary["reduced"] = {k: summary[k] for k in ("collided", "collision_time",
                                                      "at_rest_at_collision", "min_distance")}
         wall = time.perf_counter() - wall_start
-        summary.update(body.summary(wall))
+        summary.update(body.summary(wall - setup_s))
         summary["wall_s"] = wall
+        summary["setup_s"] = setup_s
         trace.update(body.trace(rows))
     return EpisodeResult(summary, trace, records)
 

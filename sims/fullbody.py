@@ -105,6 +105,7 @@ class PhysicsBody:
                             for n in (desc.left_sole, desc.right_sole)]
         self.omega = profile.omega
         self.q_ik = self.tracker.q0.copy()
+        self._c_cmd = np.array([0.0, 0.0, profile.com_height_m])
         self.steps_per_tick = round(s.ik.dt_s / s.physics.timestep_s)
         self.ticks_per_sample = round(sample_s / s.ik.dt_s)
         self._contact_start: list[np.ndarray | None] = [None, None]
@@ -117,8 +118,9 @@ class PhysicsBody:
         from sims.recording import ROBOT_RATE_HZ
 
         self._robot_every = max(1, round(1.0 / (ROBOT_RATE_HZ * s.ik.dt_s)))
-        self._bad_warnings = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
-                              mujoco.mjtWarning.mjWARN_BADQACC)
+        self._bad_warnings = np.array([int(w) for w in (mujoco.mjtWarning.mjWARN_BADQPOS,
+                                                        mujoco.mjtWarning.mjWARN_BADQVEL,
+                                                        mujoco.mjtWarning.mjWARN_BADQACC)])
         self.log = _BodyLog()
         self._reset()
         self.ended: str | None = None  # "fell" or "diverged"
@@ -154,42 +156,42 @@ class PhysicsBody:
         if self.ended:
             return self.ended
         s, tr, d, m = self.settings, self.tracker, self.d, self.m
-        dt = tr.dt_s
+        dt, w = tr.dt_s, self.omega
         self._plan_at_rest = plan_at_rest
-        for i in range(1, self.ticks_per_sample + 1):
-            t = t_s + i * dt
-            a, b = tr.transition(i * dt)
-            c_plan = a[0] @ x.T + b[0] * u
-            cd_plan = a[1] @ x.T + b[1] * u
-            c_ref = c_plan + self.standing.offset_m
-            cd_ref = cd_plan + self.standing.rate_mps
-            c_cmd = c_ref.copy()
+        plan_com, plan_vel = tr.plan_at_ticks(x, u, self.ticks_per_sample)
+        plan_dcm = plan_com + plan_vel / w
+        c_cmd = self._c_cmd  # (3,): the IK's CoM target; its height is the profile's
+        for i in range(self.ticks_per_sample):
+            t = t_s + (i + 1) * dt
+            c_ref = plan_com[i] + self.standing.offset_m
+            c_cmd[:2] = c_ref
             if s.stabilizer:
                 com, vel = self._measured  # after the previous tick's physics steps
-                xi_meas = com[:2] + vel[:2] / self.omega
-                xi_ref = c_ref + cd_ref / self.omega
-                c_cmd += np.clip(s.dcm_gain * (xi_ref - xi_meas), -s.max_correction_m,
-                                 s.max_correction_m)
+                xi_error = (plan_dcm[i] + self.standing.offset_m + self.standing.rate_mps / w
+                            - com[:2] - vel[:2] / w)
+                c_cmd[:2] += np.clip(s.dcm_gain * xi_error, -s.max_correction_m,
+                                     s.max_correction_m)
             w0 = time.perf_counter()
             try:
-                feet = tr.set_targets(t, np.array([c_cmd[0], c_cmd[1],
-                                                   self.profile.com_height_m]),
-                                      phase, plan_com_m=c_ref)
+                feet = tr.set_targets(t, c_cmd, phase, plan_com_m=c_ref)
                 self.q_ik, _ = tr.ik.step(self.q_ik, t)
             except IkError as e:
                 return self._end("diverged", f"IK failed: {e}")
-            self.standing.update(dt, c_plan, c_plan + cd_plan / self.omega, feet, phase,
-                                 plan_at_rest, self._real_sole(phase.side))
+            self.standing.update(dt, plan_com[i], plan_dcm[i], feet, phase, plan_at_rest,
+                                 self._real_sole(phase.side))
             w1 = time.perf_counter()
             self._send(self.q_ik)
-            near = self.crowd.size and self._nearest_person_m < s.contact_scan_m
-            for step in range(1, self.steps_per_tick + 1):
-                if self.crowd.size:  # the crowd moves with every physics step
+            t_tick = t - dt
+            if self.crowd.size and self._nearest_person_m < s.contact_scan_m:
+                for step in range(1, self.steps_per_tick + 1):  # the crowd moves every step
                     place(d, self.mj.pedestrian_mocap,
-                          self.crowd.at(t - dt + (step - 1) * m.opt.timestep))
-                mujoco.mj_step(m, d)
-                if near:
-                    self._pedestrian_contacts(t - dt + step * m.opt.timestep)
+                          self.crowd.at(t_tick + (step - 1) * m.opt.timestep))
+                    mujoco.mj_step(m, d)
+                    self._pedestrian_contacts(t_tick + step * m.opt.timestep)
+            else:  # nobody can touch the robot during this tick
+                if self.crowd.size:
+                    place(d, self.mj.pedestrian_mocap, self.crowd.at(t_tick))
+                mujoco.mj_step(m, d, self.steps_per_tick)
             w2 = time.perf_counter()
             self.wall["ik"] += w1 - w0
             self.wall["physics"] += w2 - w1
@@ -236,9 +238,9 @@ class PhysicsBody:
         """Fall and divergence checks, then the margins, after one tick of physics."""
         s, d, log = self.settings, self.d, self.log
         # MuJoCo resets a state that became NaN (with a warning): count those too.
-        bad = sum(d.warning[w].number for w in self._bad_warnings)
-        if bad or not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()) or (
-                np.abs(d.qvel).max() > s.max_qvel):
+        bad = d.warning.number[self._bad_warnings].any()
+        # ``not <=`` is true for NaN too; a finite sum of qpos means finite entries.
+        if bad or not np.abs(d.qvel).max() <= s.max_qvel or not math.isfinite(d.qpos.sum()):
             log.fall_time = t
             return self._end("diverged", f"MuJoCo state not finite or exploding at t = {t:.3f} s")
         com, vel = self._measured = self.com_state()
@@ -301,7 +303,8 @@ class PhysicsBody:
 
     # -- results ----------------------------------------------------------------------------
     def summary(self, wall_s: float) -> dict:
-        """The body's verdict; its real-time factor counts the time it walked [s / s]."""
+        """The body's verdict; ``wall_s`` is the wall time of the walk (the episode's loop,
+        without building the body), so the real-time factor is walked time over it [s / s]."""
         log = self.log
         margins = np.array(log.zmp_margin) if log.zmp_margin else np.zeros(0)
         com_err = np.array(log.com_error) if log.com_error else np.zeros(1)

@@ -118,6 +118,7 @@ class WholeBodyTracker:
         self._hip_reach = self._leg_length(data)
         self.omega = profile.omega
         self._transitions: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        self._tick_rows: dict[int, tuple[np.ndarray, ...]] = {}
         self._upright = np.eye(3)  # feet parallel to the walking direction
 
     def _leg_length(self, data: pin.Data) -> float:
@@ -135,6 +136,19 @@ class WholeBodyTracker:
         if ab is None:
             ab = self._transitions[tau_s] = transition(self.omega, tau_s)
         return ab
+
+    def plan_at_ticks(self, x: np.ndarray, u: np.ndarray,
+                      ticks: int) -> tuple[np.ndarray, np.ndarray]:
+        """The plan's CoM ``(ticks, 2)`` [m] and CoM velocity ``(ticks, 2)`` [m/s] at the ends
+        of the sample's ticks ``tau = dt, 2 dt, ...``, from ``x (2, 3)`` and ``u (2,)``."""
+        rows = self._tick_rows.get(ticks)
+        if rows is None:
+            ab = [self.transition(i * self.dt_s) for i in range(1, ticks + 1)]
+            rows = self._tick_rows[ticks] = (
+                np.array([a[0] for a, _ in ab]), np.array([b[0] for _, b in ab])[:, None],
+                np.array([a[1] for a, _ in ab]), np.array([b[1] for _, b in ab])[:, None])
+        a_pos, b_pos, a_vel, b_vel = rows
+        return a_pos @ x.T + b_pos * u, a_vel @ x.T + b_vel * u
 
     def com_reference(self, x: np.ndarray, u: np.ndarray, tau_s: float) -> np.ndarray:
         """CoM ``(3,)`` at ``tau_s`` into the sample that starts at ``x (2, 3)`` with ``u``."""

@@ -16,6 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 
 APEX_M = 0.055
+_POWERS = np.arange(6)  # of the phase time in the quintic
+_SLOPE = (np.arange(1, 6), np.arange(5))  # its first derivative's factors and powers
+_CURVE = (np.array([2, 6, 12, 20]), np.arange(4))  # its second derivative's
 
 
 def _quintic(p0, v0, a0, p1, duration):
@@ -64,13 +67,15 @@ class SwingTrajectory:
         self._coef = _quintic(p, v, a, target_m, self.touchdown_s - t_s)
         self.target_m = target_m
 
+    def _tau(self, t_s: float) -> float:
+        return min(max(t_s, self._t0), self.touchdown_s) - self._t0
+
     def _horizontal(self, t_s: float):
-        tau = min(max(t_s, self._t0), self.touchdown_s) - self._t0
-        c = self._coef
-        powers = tau ** np.arange(6)
-        p = powers @ c
-        v = (np.arange(1, 6) * tau ** np.arange(5)) @ c[1:]
-        a = (np.array([2, 6, 12, 20]) * tau ** np.arange(4)) @ c[2:]
+        """Position, velocity and acceleration ``(2,)`` each of the quintic at ``t_s``."""
+        tau, c = self._tau(t_s), self._coef
+        p = tau ** _POWERS @ c
+        v = (_SLOPE[0] * tau ** _SLOPE[1]) @ c[1:]
+        a = (_CURVE[0] * tau ** _CURVE[1]) @ c[2:]
         return p, v, a
 
     def position(self, t_s: float) -> np.ndarray:
@@ -79,6 +84,6 @@ class SwingTrajectory:
             return np.array([*self.target_m, 0.0])
         if t_s <= self.liftoff_s:
             return np.array([*self.start_m, 0.0])
-        p, _, _ = self._horizontal(t_s)
+        p = self._tau(t_s) ** _POWERS @ self._coef
         s = (t_s - self.liftoff_s) / (self.touchdown_s - self.liftoff_s)
         return np.array([p[0], p[1], self.apex_m * 64 * s**3 * (1 - s) ** 3])

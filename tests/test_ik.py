@@ -127,3 +127,33 @@ def test_walking_posture_keeps_off_the_joint_limits(robot, q_walk) -> None:
     margin = np.minimum(q_walk[7:] - m.lowerPositionLimit[7:],
                         m.upperPositionLimit[7:] - q_walk[7:])
     assert margin.min() >= LIMIT_MARGIN_RAD - 1e-3  # the posture solve moves joints slightly
+
+
+def _at_alignment(a: np.ndarray, offset_doubles: int) -> np.ndarray:
+    """A copy of ``a`` whose data starts ``8 * offset_doubles`` bytes past a 64-byte boundary."""
+    buffer = np.empty(a.size + 16)
+    start = (-buffer.ctypes.data % 64) // 8 + offset_doubles
+    out = buffer[start:start + a.size].reshape(a.shape)
+    out[...] = a
+    return out
+
+
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_polished_answers_do_not_depend_on_memory_alignment(robot, q_walk, seed: int) -> None:
+    """proxsuite's kernels round differently on inputs aligned differently (on this machine
+    two answers ~1e-13 apart over the 8 alignments); polished, they are the same bits."""
+    q, com, feet = _perturbed(robot, q_walk, np.random.default_rng(seed), at_limits=3)
+    qp = _ik(robot, q_walk, com, feet).assemble(q)
+    polished = set()
+    for k in range(8):
+        solver = proxsuite.proxqp.dense.QP(robot.model.nv, 0, 0, True)
+        solver.settings.eps_abs = 1e-9
+        solver.init(*(_at_alignment(a, k) for a in (qp.h, qp.g)), None, None, None, None, None,
+                    *(_at_alignment(a, k) for a in (qp.lo, qp.hi)))
+        solver.solve()
+        raw = np.array(solver.results.x)
+        v = polish(qp, raw)
+        np.testing.assert_allclose(v, raw, atol=1e-6 * max(1.0, np.abs(raw).max()))
+        polished.add(v.tobytes())
+    assert len(polished) == 1

@@ -107,9 +107,10 @@ def disagreement(row: dict) -> str | None:
     A collision-free reduced verdict disagrees with any fall or pedestrian contact. A reduced
     collision (at rest: the robot standing captured, people walking into it) agrees with a
     pedestrian contact, and with a fall that follows it if the body stood on both soles when
-    touched; it disagrees with a fall before any contact (the reduced model said "balanced"),
-    and with a fall after a contact that found the body on one sole (already tipping, the
-    other foot in the air).
+    touched; it disagrees with a fall before any contact (the reduced model said "balanced"):
+    before its collision instant, or after it without a contact (the body standing on, or
+    walking a later plan once the people have passed), and with a fall after a contact that
+    found the body on one sole (already tipping, the other foot in the air).
     """
     contact = row["pedestrian_contact_time"] is not None
     fell = bool(row["fell"]) or bool(row["diverged"])
@@ -123,6 +124,9 @@ def disagreement(row: dict) -> str | None:
             return "contact while the reduced model said collision-free"
         return None
     if fell and not after_contact:
+        stop = row.get("reduced_collision_time")
+        if stop is not None and (row["fall_time"] or 0) >= stop:
+            return "fell on its own after the stop, untouched"
         return "fell on its own"
     if after_contact and row.get("standing_at_contact") == 0:
         return "on one sole when touched, then fell"

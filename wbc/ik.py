@@ -11,8 +11,9 @@ damping ``mu``. The QP is dense (38 unknowns for Talos) with box constraints. ``
 positive definite (``mu > 0``), so when the unconstrained optimum ``v* = -H^-1 g`` lies in
 the box it is the QP's solution (the KKT conditions hold with zero multipliers); the walking
 posture keeps every joint off its limits, and that is most ticks. The other ticks are solved
-by proxsuite, warm-started from its previous result (``solve_unconstrained_first = False``
-sends every tick to proxsuite).
+by proxsuite, warm-started from its previous result, and its answer is polished on its active
+set (``polish``) so that it does not depend on memory alignment
+(``solve_unconstrained_first = False`` sends every tick to proxsuite).
 
 Assembly: the tasks with dense Jacobians are stacked into ``J (18, nv)`` and ``r (18,)``
 (3 CoM rows, 6 per foot, 3 of the base), so that ``H = mu I + J^T W J + w_p I_joints`` and
@@ -92,8 +93,9 @@ def polish(qp: IkQp, v: np.ndarray, tol: float = 1e-7) -> np.ndarray:
     The bounds that ``v`` touches (within ``tol``) are fixed and the free unknowns solve
     ``H_ff v_f = -(g_f + H_fa v_a)``; the result is kept when it stays inside the box and
     every multiplier ``z = -(H v + g)`` points out of its bound. Besides the accuracy, this
-    makes proxsuite's answer reproducible: its kernels round differently from run to run
-    (by about 1e-13), while the active set they find is the same.
+    makes proxsuite's answer reproducible: its vectorised kernels round differently (by about
+    1e-13) with the memory alignment of their inputs, which changes from run to run, while
+    the active set they find is the same.
     """
     at_lo, at_hi = v <= qp.lo + tol, v >= qp.hi - tol
     free = ~(at_lo | at_hi)

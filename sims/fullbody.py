@@ -12,13 +12,13 @@ CoM and CoM velocity of MuJoCo and ``k = dcm_gain = 0.6``: when the body lags be
 its CoM target moves further ahead, which moves the ZMP back under the plan's CoP.
 
 When the plan stops, the body's CoM reference departs from it (``sims.standing``): at rest on
-both feet it moves to the middle of the feet, and a plan that stops on one support has its
-capture point shifted into the real stance sole, which can have landed centimetres off the
-plan's footstep. The CoM tracking error is measured against this body reference (the plan
-itself while walking).
+both feet it moves towards the middle of the feet, by at most 6 cm, and a plan that stops on
+one support has its capture point shifted into the real stance sole, which can have landed
+centimetres off the plan's footstep. The CoM tracking error is measured against this body
+reference (the plan itself while walking).
 
 At the first pedestrian contact the verdict records whether the body stood on both soles
-(``standing_at_contact``; its CoM may still be moving to the middle of the feet) and whether
+(``standing_at_contact``; its CoM may still be moving towards the middle of the feet) and whether
 the plan was over (``plan_at_rest_at_contact``).
 
 Verdict: fell when the base drops below ``fall_height_m`` (0.55 m; walking: ~1.0 m), the
@@ -66,6 +66,8 @@ class FullBodySettings:
     #: A plan that stops on one support is captured inside the real stance sole
     #: (``sims.standing``).
     capture_on_real_sole: bool = True
+    #: Bound on the CoM reference's move towards the middle of the feet at rest [m].
+    max_rest_offset_m: float = 0.06
     #: Robot-pedestrian contacts are scanned at every physics step once someone is this close
     #: to the CoM (capsule radius 0.25 m + the arms' reach, with room) [m].
     contact_scan_m: float = 1.5
@@ -112,7 +114,8 @@ class PhysicsBody:
         self._soles_down = (True, True)  # after the last tick
         self._plan_at_rest = False
         self.standing = StandingReference((profile.foot_length_m, profile.foot_width_m),
-                                          s.standing_rate, s.capture_on_real_sole)
+                                          s.standing_rate, s.capture_on_real_sole,
+                                          s.max_rest_offset_m)
         self._nearest_person_m = float("inf")
         self._ticks = 0
         from sims.recording import ROBOT_RATE_HZ

@@ -7,9 +7,13 @@ that follows a target ``o*`` critically damped at ``rate`` [rad/s]::
 
 and ``o*`` is:
 
-- the plan over, both feet down: the middle of the feet minus the plan's captured CoM. The
-  reduced model's captured state balances on an edge of one foot, which a real body cannot
-  hold for long;
+- the plan over, both feet down: towards the middle of the feet, by at most
+  ``max_rest_offset_m`` from the plan's captured CoM. The reduced model's captured state
+  balances on an edge of one foot, which a real body cannot hold for long; the bound keeps
+  the body near the captured state from which a plan walks on once the people have passed
+  (whose first single support starts at once on that foot). Measured on 250 crowd
+  episodes: unbounded (the full move, up to 10.5 cm), one untouched stop fell walking
+  again; 4 cm and 6 cm, none;
 - the plan stopping on one support (it places no next footstep, or it is over and the other
   foot is still in the air): the shift that brings the plan's DCM ``xi = c + c' / omega``
   into the CoP rectangle of the *real* stance sole, measured while that sole is down (zero
@@ -44,12 +48,16 @@ class StandingReference:
     CoM reference, updated once per IK tick."""
 
     def __init__(self, cop_size_m: tuple[float, float], rate_rad_s: float,
-                 capture_on_real_sole: bool = True) -> None:
+                 capture_on_real_sole: bool = True, max_rest_offset_m: float = 0.06) -> None:
         if rate_rad_s <= 0:
             raise ValueError(f"standing rate: expected > 0 rad/s, received {rate_rad_s!r}")
+        if not max_rest_offset_m >= 0:
+            raise ValueError(f"max_rest_offset_m: expected >= 0 m, received "
+                             f"{max_rest_offset_m!r}")
         self.half_size_m = np.asarray(cop_size_m, dtype=float) / 2
         self.rate_rad_s = rate_rad_s
         self.capture_on_real_sole = capture_on_real_sole
+        self.max_rest_offset_m = max_rest_offset_m
         self.offset_m = np.zeros(2)
         self.rate_mps = np.zeros(2)
         self._capture_shift = _NO_SHIFT
@@ -62,6 +70,9 @@ class StandingReference:
         stopping_on_one = (phase.side != BOTH and phase.next_m is None) or plan_at_rest
         if plan_at_rest and feet.left_contact and feet.right_contact:
             target = 0.5 * (feet.left_m[:2] + feet.right_m[:2]) - plan_com_m
+            norm = float(np.hypot(target[0], target[1]))
+            if norm > self.max_rest_offset_m:
+                target = target * (self.max_rest_offset_m / norm)
         elif stopping_on_one and self.capture_on_real_sole:
             if stance_sole is not None:
                 self._capture_shift = shift_into_rectangle(plan_dcm_m, *stance_sole,

@@ -166,3 +166,20 @@ def test_without_the_capture_shift_the_body_rolls_over_the_real_soles_edge() -> 
     settings = FullBodySettings(capture_on_real_sole=False)
     s = run_episode(config, body=full_body(config, settings=settings)).summary
     assert s["plan_at_rest_at_contact"] and s["standing_at_contact"] is False
+
+
+def test_after_an_untouched_stop_the_body_walks_the_plan_on() -> None:
+    """Seed 86 (M 4, Z 16): the reduced model's collision is at rest at 12.9 s, nobody
+    touches the body, and at 15.75 s the plan walks on. Bounding the standing move towards
+    the middle of the feet keeps the body near the captured state it walks on from (with
+    the full move, 10.5 cm, it fell at 19.99 s)."""
+    config = EpisodeConfig(M=4, Z=16, seed=86, profile="talos")
+    result = run_episode(config, body=full_body(config))
+    s, tr = result.summary, result.trace
+    assert s["reduced"]["collided"] and s["reduced"]["at_rest_at_collision"]
+    assert s["pedestrian_contact_time"] is None
+    assert not s["fell"] and not s["diverged"]
+    after = tr["t"] >= 16.0
+    assert tr["com"][after, 0][-1] - tr["com"][after, 0][0] > 0.8  # the plan walked on
+    body_x = tr["com_measured"][after, 0]
+    assert body_x[-1] - body_x[0] > 0.8  # and so did the body

@@ -86,7 +86,8 @@ def test_no_shift_inside_the_real_sole_while_walking_or_when_switched_off() -> N
 
 def test_the_shift_is_held_while_the_sole_is_off_the_floor_then_standing_takes_over() -> None:
     """Once measured, the shift stays when the sole is not measured down; at rest with both
-    feet down the target is the middle of the feet (y = 0 against a plan CoM at 0.08)."""
+    feet down the target is the middle of the feet (y = 0 against a plan CoM at 0.08), 6 cm
+    of the way (the default bound)."""
     ref = StandingReference(COP_SIZE_M, 4.0)
     common = dict(plan_com_m=np.array([0.0, 0.08]), plan_dcm_m=np.array([0.0, 0.12]),
                   phase=CAPTURED_ON_LEFT)
@@ -97,9 +98,30 @@ def test_the_shift_is_held_while_the_sole_is_off_the_floor_then_standing_takes_o
     assert held[-1] == pytest.approx([0.0, -0.035], abs=1e-4)
     standing = _run(ref, 3.0, feet=_feet(), plan_at_rest=True, stance_sole=None,
                     **{**common, "phase": SupportPhase(BOTH, (0.0, 0.0), 0.0, None, None)})
-    assert standing[-1] == pytest.approx([0.0, -0.08], abs=1e-4)
+    assert standing[-1] == pytest.approx([0.0, -0.06], abs=1e-4)
 
 
 def test_a_rate_that_is_not_positive_is_refused() -> None:
     with pytest.raises(ValueError, match=r"^standing rate: expected > 0 rad/s, received 0.0$"):
         StandingReference(COP_SIZE_M, 0.0)
+
+
+@settings(max_examples=100, derandomize=True, deadline=None)
+@given(x=st.floats(-0.3, 0.3), y=st.floats(-0.3, 0.3), bound=st.floats(0.0, 0.2))
+def test_at_rest_the_move_towards_the_middle_of_the_feet_is_bounded(x: float, y: float,
+                                                                     bound: float) -> None:
+    """Feet at y = +-0.1, the plan's captured CoM at (x, y): the offset converges to the
+    middle of the feet minus the CoM, shortened to ``bound`` in its own direction."""
+    ref = StandingReference(COP_SIZE_M, 4.0, max_rest_offset_m=bound)
+    com = np.array([x, y])
+    offsets = _run(ref, 4.0, plan_com_m=com, plan_dcm_m=com, feet=_feet(), plan_at_rest=True,
+                   stance_sole=None, phase=SupportPhase(BOTH, (0.0, 0.0), 0.0, None, None))
+    full = -com
+    expected = full * min(1.0, bound / max(np.hypot(*full), 1e-12))
+    np.testing.assert_allclose(offsets[-1], expected, atol=2e-3 * max(1.0, 10 * bound))
+    assert np.hypot(*offsets.T).max() <= bound + 1e-9
+
+
+def test_a_negative_rest_bound_is_refused() -> None:
+    with pytest.raises(ValueError, match=r"^max_rest_offset_m: expected >= 0 m, received -0.1$"):
+        StandingReference(COP_SIZE_M, 4.0, max_rest_offset_m=-0.1)

@@ -125,3 +125,20 @@ def test_ik_reaches_a_reachable_pose_and_never_returns_nan(setup) -> None:
     data = robot.data()
     pin.framesForwardKinematics(robot.model, data, q)
     np.testing.assert_allclose(pin.centerOfMass(robot.model, data, q), target, atol=1e-5)
+
+
+def test_the_plan_at_the_ticks_of_a_sample(setup) -> None:
+    """Against the tick-by-tick reference (``com_reference``) and, for the velocity, its
+    central differences."""
+    prof, robot, q_walk = setup
+    tracker = WholeBodyTracker(robot, prof, q_walk)
+    rng = np.random.default_rng(7)
+    x, u = rng.normal(0.0, 0.3, (2, 3)), rng.normal(0.0, 0.3, 2)
+    com, vel = tracker.plan_at_ticks(x, u, 20)
+    assert com.shape == vel.shape == (20, 2)
+    eps = 1e-6
+    for i in range(20):
+        tau = (i + 1) * tracker.dt_s
+        np.testing.assert_allclose(com[i], tracker.com_reference(x, u, tau)[:2], atol=1e-12)
+        slope = (tracker.com_reference(x, u, tau + eps) - tracker.com_reference(x, u, tau - eps))
+        np.testing.assert_allclose(vel[i], slope[:2] / (2 * eps), atol=1e-6)

@@ -17,7 +17,7 @@ import pinocchio as pin
 
 class Task(ABC):
     """A weighted task; ``dim`` rows. Frame placements, joint Jacobians and the CoM with its
-    Jacobian must be up to date in ``data`` (``DifferentialIk.velocity`` computes them)."""
+    Jacobian must be up to date in ``data`` (``DifferentialIk.assemble`` computes them)."""
 
     name: str
     dim: int

@@ -28,6 +28,13 @@ def transition(omega: float, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
     return a, b
 
 
+def transitions(omega: float, taus_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``transition`` at each of the instants ``taus_s (S,)`` [s]: ``A (S, 3, 3)``,
+    ``B (S, 3)``, so that the states inside a sample are ``A[s] x + B[s] u`` at once."""
+    ab = [transition(omega, float(t)) for t in taus_s]
+    return np.stack([a for a, _ in ab]), np.stack([b for _, b in ab])
+
+
 def cop(state: np.ndarray, omega: float) -> np.ndarray:
     """CoP ``p = c - c''/w^2`` of states ``(..., 3)`` [m]."""
     return state[..., 0] - state[..., 2] / omega**2

@@ -26,7 +26,7 @@ import numpy as np
 
 import planner
 from planner import MpcSettings, Navigator, Obstacles, ReplanRecord, WalkingMpc
-from planner.lipm import transition
+from planner.lipm import transition, transitions
 from planner.params import require
 from planner.qp import QpBackend
 from sims.crowd import Crowd, CrowdSettings, make_crowd
@@ -111,9 +111,7 @@ class _Substeps:
 
     def __init__(self, omega: float, sample_s: float) -> None:
         self.tau = sample_s * np.arange(1, SUBSTEPS + 1) / SUBSTEPS
-        ab = [transition(omega, t) for t in self.tau]
-        self.a = np.stack([a for a, _ in ab])  # (S, 3, 3)
-        self.b = np.stack([b for _, b in ab])  # (S, 3)
+        self.a, self.b = transitions(omega, self.tau)  # (S, 3, 3), (S, 3)
         self.omega = omega
 
     def com(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:

@@ -21,7 +21,7 @@ import pinocchio as pin
 
 from models.pinocchio_model import PinocchioRobot
 from planner.gait import BOTH, LEFT, RIGHT
-from planner.lipm import transition
+from planner.lipm import transition, transitions
 from planner.params import RobotProfile
 from planner.plan import SupportPhase
 from wbc.ik import DifferentialIk, IkError, IkSettings
@@ -142,11 +142,11 @@ class WholeBodyTracker:
         """The plan's CoM ``(ticks, 2)`` [m] and CoM velocity ``(ticks, 2)`` [m/s] at the ends
         of the sample's ticks ``tau = dt, 2 dt, ...``, from ``x (2, 3)`` and ``u (2,)``."""
         rows = self._tick_rows.get(ticks)
-        if rows is None:
-            ab = [self.transition(i * self.dt_s) for i in range(1, ticks + 1)]
+        if rows is None:  # contiguous position and velocity rows, built once
+            a, b = transitions(self.omega, self.dt_s * np.arange(1, ticks + 1))
             rows = self._tick_rows[ticks] = (
-                np.array([a[0] for a, _ in ab]), np.array([b[0] for _, b in ab])[:, None],
-                np.array([a[1] for a, _ in ab]), np.array([b[1] for _, b in ab])[:, None])
+                np.ascontiguousarray(a[:, 0]), np.ascontiguousarray(b[:, 0:1]),
+                np.ascontiguousarray(a[:, 1]), np.ascontiguousarray(b[:, 1:2]))
         a_pos, b_pos, a_vel, b_vel = rows
         return a_pos @ x.T + b_pos * u, a_vel @ x.T + b_vel * u
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from models.mujoco_model import MujocoRobot
+from crowdwalk.models.mujoco_model import MujocoRobot
 
 
 class JointMap:

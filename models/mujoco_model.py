@@ -27,8 +27,8 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from models.description import RobotDescription, share_dir, urdf_path
-from models.pedestrians import add_pedestrians
+from crowdwalk.models.description import RobotDescription, share_dir, urdf_path
+from crowdwalk.models.pedestrians import add_pedestrians
 
 #: Contact bits: (contype, conaffinity). A pair touches when c1 & a2 or c2 & a1.
 FLOOR_BITS = (1, 2)

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from models.description import RobotDescription, share_dir, srdf_path, urdf_path
+from crowdwalk.models.description import RobotDescription, share_dir, srdf_path, urdf_path
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from models.pinocchio_model import PinocchioRobot
+from crowdwalk.models.pinocchio_model import PinocchioRobot
 
 LIMIT_MARGIN_RAD = 0.05
 

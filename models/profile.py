@@ -32,10 +32,10 @@ import functools
 import numpy as np
 import pinocchio as pin
 
-from models.description import TALOS, RobotDescription
-from models.pinocchio_model import load
-from models.posture import walking_posture
-from planner.params import RobotProfile, StepRegion
+from crowdwalk.models.description import TALOS, RobotDescription
+from crowdwalk.models.pinocchio_model import load
+from crowdwalk.models.posture import walking_posture
+from crowdwalk.planner.params import RobotProfile, StepRegion, register_profile
 
 SOLE_MARGIN_M = (0.04, 0.03)
 TERMINAL_COP_HALF_M = (0.02, 0.02)
@@ -73,3 +73,6 @@ def derived_profile(desc: RobotDescription = TALOS) -> RobotProfile:
 
 def talos_profile() -> RobotProfile:
     return derived_profile(TALOS)
+
+
+register_profile("talos", talos_profile)

@@ -1,11 +1,19 @@
 """Linear-inverted-pendulum walking MPC with footsteps, capturability and crowd avoidance."""
 
-from planner.gait import BOTH, LEFT, RIGHT, GaitState
-from planner.lipm import Lipm
-from planner.mpc import Obstacles, WalkingMpc
-from planner.navigator import Navigator, ReplanRecord
-from planner.params import PROFILES, MpcSettings, MpcWeights, RobotProfile, StepRegion, profile
-from planner.plan import FootstepTiming, Plan
+from crowdwalk.planner.gait import BOTH, LEFT, RIGHT, GaitState
+from crowdwalk.planner.lipm import Lipm
+from crowdwalk.planner.mpc import Obstacles, WalkingMpc
+from crowdwalk.planner.navigator import Navigator, ReplanRecord
+from crowdwalk.planner.params import (
+    PROFILES,
+    MpcSettings,
+    MpcWeights,
+    RobotProfile,
+    StepRegion,
+    profile,
+    register_profile,
+)
+from crowdwalk.planner.plan import FootstepTiming, Plan
 
 __all__ = [
     "BOTH",
@@ -25,4 +33,5 @@ __all__ = [
     "StepRegion",
     "WalkingMpc",
     "profile",
+    "register_profile",
 ]

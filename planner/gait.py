@@ -21,7 +21,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from planner.params import MpcSettings, RobotProfile
+from crowdwalk.planner.params import MpcSettings, RobotProfile
 
 LEFT, RIGHT, BOTH = 0, 1, 2
 

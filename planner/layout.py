@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planner.gait import Schedule
-from planner.lipm import Lipm, Prediction
+from crowdwalk.planner.gait import Schedule
+from crowdwalk.planner.lipm import Lipm, Prediction
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.constraints import (
+from crowdwalk.planner.constraints import (
     CollisionAvoidance,
     ComReach,
     Context,
@@ -23,13 +23,13 @@ from planner.constraints import (
     StepInRegion,
     TerminalCapture,
 )
-from planner.gait import GaitState, Schedule, build_schedule
-from planner.layout import Layout, make_layout
-from planner.lipm import Lipm
-from planner.objective import WalkingObjective
-from planner.params import MpcSettings, RobotProfile
-from planner.plan import Plan
-from planner.qp import QpBackend, QpProblem, QpResult, make_backend
+from crowdwalk.planner.gait import GaitState, Schedule, build_schedule
+from crowdwalk.planner.layout import Layout, make_layout
+from crowdwalk.planner.lipm import Lipm
+from crowdwalk.planner.objective import WalkingObjective
+from crowdwalk.planner.params import MpcSettings, RobotProfile
+from crowdwalk.planner.plan import Plan
+from crowdwalk.planner.qp import QpBackend, QpProblem, QpResult, make_backend
 
 
 @dataclass(frozen=True)

@@ -19,9 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.gait import BOTH, GaitState
-from planner.mpc import Obstacles, WalkingMpc
-from planner.plan import Plan, SupportPhase
+from crowdwalk.planner.gait import BOTH, GaitState
+from crowdwalk.planner.mpc import Obstacles, WalkingMpc
+from crowdwalk.planner.plan import Plan, SupportPhase
 
 
 @dataclass(frozen=True)

@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner.constraints.base import Context
-from planner.layout import Layout
-from planner.params import MpcWeights
+from crowdwalk.planner.constraints.base import Context
+from crowdwalk.planner.layout import Layout
+from crowdwalk.planner.params import MpcWeights
 
 
 class WalkingObjective:

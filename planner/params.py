@@ -191,16 +191,16 @@ class MpcSettings:
 
 PAPER = RobotProfile()
 
-
-def _talos() -> RobotProfile:
-    from models.profile import talos_profile  # derived from the humanoid model, on demand
-
-    return talos_profile()
-
-
 #: Profiles by name: a profile, or a function that derives it (computed once, on first use).
-PROFILES: dict[str, RobotProfile | Callable[[], RobotProfile]] = {"paper": PAPER,
-                                                                  "talos": _talos}
+#: The planner knows no robot: a humanoid's profile is registered by the module that derives
+#: it from the robot's model (``crowdwalk.models.profile`` registers "talos").
+PROFILES: dict[str, RobotProfile | Callable[[], RobotProfile]] = {"paper": PAPER}
+
+
+def register_profile(name: str, entry: RobotProfile | Callable[[], RobotProfile]) -> None:
+    """Make ``profile(name)`` return ``entry`` (or what the function ``entry`` derives)."""
+    require(bool(name), "name", "a non-empty profile name", name)
+    PROFILES[name] = entry
 
 
 def profile(name: str) -> RobotProfile:

@@ -7,9 +7,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.gait import BOTH, GaitState, Kind, Schedule
-from planner.lipm import capture_point, cop
-from planner.params import MpcSettings
+from crowdwalk.planner.gait import BOTH, GaitState, Kind, Schedule
+from crowdwalk.planner.lipm import capture_point, cop
+from crowdwalk.planner.params import MpcSettings
 
 
 @dataclass(frozen=True)

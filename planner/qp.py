@@ -19,7 +19,9 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import ClassVar
 
+import daqp
 import numpy as np
+import proxsuite
 
 
 @dataclass(frozen=True)
@@ -124,8 +126,6 @@ class DaqpBackend(QpBackend):
     def __init__(self, max_iter: int = 1000, primal_tol: float = 1e-9) -> None:
         if max_iter < 1:
             raise ValueError(f"max_iter: expected >= 1, received {max_iter!r}")
-        import daqp
-
         self._daqp = daqp
         self.max_iter = max_iter
         self.primal_tol = primal_tol
@@ -170,8 +170,6 @@ class ProxsuiteBackend(QpBackend):
             raise ValueError(
                 f"max_iter, max_iter_in: expected >= 1, received {max_iter!r}, {max_iter_in!r}"
             )
-        import proxsuite
-
         self._px = proxsuite.proxqp
         self.max_iter = max_iter
         self.max_iter_in = max_iter_in

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planner import LEFT, RIGHT, Navigator, Plan, WalkingMpc, profile
+from crowdwalk.planner import LEFT, RIGHT, Navigator, Plan, WalkingMpc, profile
 
 TOL = 1e-6
 

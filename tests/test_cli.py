@@ -7,8 +7,8 @@ import sys
 import numpy as np
 import pytest
 
-from planner import PROFILES
-from sims.cli import main
+from crowdwalk.planner import PROFILES
+from crowdwalk.sims.cli.main import main
 
 TIMING = {"wall_s", "replan_ms_median", "replan_ms_max"}
 SUMMARY_FIELDS = {
@@ -57,7 +57,7 @@ def test_same_arguments_same_results_in_process_and_across_processes(tmp_path, c
         outs.append(out)
         traces.append(path)
     path = tmp_path / "b.npz"
-    proc = subprocess.run([sys.executable, "-m", "sims.cli", *ARGS, "--trace", str(path)],
+    proc = subprocess.run([sys.executable, "-m", "crowdwalk", *ARGS, "--trace", str(path)],
                           capture_output=True, text=True, check=True)
     outs.append(proc.stdout)
     traces.append(path)
@@ -85,12 +85,28 @@ def test_crowd_free_walk_summary(capsys) -> None:
         (["--M", "0"], "crowdwalk episode: --M: expected an integer in [1, 16], received 0"),
         (["--M", "17"], "crowdwalk episode: --M: expected an integer in [1, 16], received 17"),
         (["--Z", "-1"], "crowdwalk episode: --Z: expected an integer >= 0, received -1"),
-        (["--pos-unc", "-0.1"], "crowdwalk episode: --pos-unc: expected >= 0 m, received -0.1"),
-        (["--vel-unc", "-1"], "crowdwalk episode: --vel-unc: expected >= 0 m/s, received -1.0"),
+        (["--pos-unc", "-0.1"],
+         "crowdwalk episode: --pos-unc: expected a finite number >= 0 [m], received -0.1"),
+        (["--vel-unc", "-1"],
+         "crowdwalk episode: --vel-unc: expected a finite number >= 0 [m/s], received -1.0"),
+        (["--pos-unc", "inf"],
+         "crowdwalk episode: --pos-unc: expected a finite number >= 0 [m], received inf"),
+        (["--vel-unc", "nan"],
+         "crowdwalk episode: --vel-unc: expected a finite number >= 0 [m/s], received nan"),
         (["--profile", "hrp4"],
          f"crowdwalk episode: --profile: expected one of {sorted(PROFILES)}, received 'hrp4'"),
         (["--M", "x"], "crowdwalk episode: argument --M: invalid int value: 'x'"),
-        (["--duration", "0"], "crowdwalk episode: --duration: expected > 0 s, received 0.0"),
+        (["--duration", "0"], "crowdwalk episode: --duration: expected a finite number of "
+         "seconds >= one sample (0.1 s), received 0.0"),
+        (["--duration", "0.05"], "crowdwalk episode: --duration: expected a finite number of "
+         "seconds >= one sample (0.1 s), received 0.05"),
+        (["--duration", "inf"], "crowdwalk episode: --duration: expected a finite number of "
+         "seconds >= one sample (0.1 s), received inf"),
+        (["--duration", "1.25"], "crowdwalk episode: --duration: expected a whole number of "
+         "0.1 s samples, received 1.25"),
+        (["--fullbody", "--profile", "paper"], "crowdwalk episode: --profile: expected "
+         "'talos' for a full-body episode (the profile derived from the body), received "
+         "'paper'"),
         (["--phase", "8"],
          "crowdwalk episode: --phase: expected an integer in [0, 7], received 8"),
     ],

@@ -6,10 +6,11 @@ from conftest import check_plan, walk
 from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
-from planner import MpcSettings, WalkingMpc, profile
-from planner.mpc import Obstacles
-from sims.crowd import Crowd, make_crowd, wall
-from sims.episode import EpisodeConfig, EpisodeObserver, run_episode, scenario_crowd
+from crowdwalk.planner import MpcSettings, WalkingMpc, profile
+from crowdwalk.planner.mpc import Obstacles
+from crowdwalk.sims.episode.loop import EpisodeObserver, run_episode
+from crowdwalk.sims.scenario.config import EpisodeConfig, scenario_crowd
+from crowdwalk.sims.scenario.crowd import Crowd, make_crowd, wall
 
 SIGMA0 = 1.0
 
@@ -22,7 +23,7 @@ def _distances(result) -> np.ndarray:
 def _moving(result) -> np.ndarray:
     """Samples at which the robot is not in the terminal captured state."""
     tr = result.trace
-    omega = profile(result.summary["profile"]).omega
+    omega = profile(result.summary.to_dict()["profile"]).omega
     xi = tr["com"] + tr["com_vel"] / omega
     return np.linalg.norm(xi - tr["cop"], axis=1) > 1e-3
 
@@ -54,7 +55,7 @@ def test_passive_safety_without_uncertainty(M: int, Z: int) -> None:
     collisions = 0
     for seed in range(50):
         r = run_episode(EpisodeConfig(M=M, Z=Z, seed=seed))
-        s = r.summary
+        s = r.summary.to_dict()
         d = _distances(r)
         moving = _moving(r)
         if s["collided"]:
@@ -77,7 +78,7 @@ def test_passive_safety_is_an_invariant(seed: int, M: int, phase: int, Z: int) -
     point on the CoP, the CoP inside the last support foot."""
     prof = profile("paper")
     r = run_episode(EpisodeConfig(M=M, Z=Z, seed=seed, phase=phase))
-    s, tr = r.summary, r.trace
+    s, tr = r.summary.to_dict(), r.trace
     d, moving = _distances(r), _moving(r)
     event("collided at rest" if s["collided"] else "no collision")
     if s["collided"]:
@@ -92,7 +93,7 @@ def test_passive_safety_is_an_invariant(seed: int, M: int, phase: int, Z: int) -
 def test_a_wall_too_wide_to_pass_stops_the_robot_before_it() -> None:
     crowd = wall(11, x_m=8.0, spacing_m=0.8, speed_x_mps=-1.0)
     r = run_episode(EpisodeConfig(M=4, Z=11, seed=0), crowd=crowd)
-    s = r.summary
+    s = r.summary.to_dict()
     assert s["collided"] and s["at_rest_at_collision"]
     assert s["infeasible_replans"] >= 1
     tr = r.trace
@@ -134,7 +135,7 @@ def test_a_person_offset_laterally_is_passed_and_every_plan_holds() -> None:
     checker = _PlanChecker(WalkingMpc(profile("paper")))
     r = run_episode(EpisodeConfig(M=1, Z=1, seed=0, duration=14.0), crowd=crowd,
                     observer=checker)
-    s = r.summary
+    s = r.summary.to_dict()
     assert not s["collided"]
     assert s["min_distance"] >= SIGMA0
     assert checker.plans == 140
@@ -158,8 +159,8 @@ def test_with_uncertainty_the_robot_never_collides_while_moving(pos_unc, vel_unc
             r = run_episode(EpisodeConfig(M=M, Z=32, seed=seed, pos_unc=pos_unc,
                                           vel_unc=vel_unc))
             d, moving = _distances(r), _moving(r)
-            if r.summary["collided"]:
-                assert r.summary["at_rest_at_collision"]
+            if r.summary.to_dict()["collided"]:
+                assert r.summary.to_dict()["at_rest_at_collision"]
                 d, moving = d[:-1], moving[:-1]
             assert np.all(d[moving] >= SIGMA0)
 

@@ -5,9 +5,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planner.gait import LEFT, RIGHT
-from planner.plan import SupportPhase
-from wbc.tracker import SET_DOWN_S, FootScheduler
+from crowdwalk.planner.gait import LEFT, RIGHT
+from crowdwalk.planner.plan import SupportPhase
+from crowdwalk.wbc.tracker import SET_DOWN_S, FootScheduler
 
 DT = 0.005  # IK tick [s]
 LIFTOFF, TOUCHDOWN = 0.1, 0.8  # the single support of one step [s]

@@ -6,16 +6,20 @@ import mujoco
 import numpy as np
 import pytest
 
-from planner import profile
-from sims.cli import main
-from sims.crowd import Crowd
-from sims.episode import EpisodeConfig, run_episode
-from sims.fullbody import FullBodySettings, PhysicsBody, full_body
+from crowdwalk.planner import profile
+from crowdwalk.sims.body.factory import full_body
+from crowdwalk.sims.body.physics import PhysicsBody
+from crowdwalk.sims.body.settings import FullBodySettings
+from crowdwalk.sims.cli.main import main
+from crowdwalk.sims.episode.loop import run_episode
+from crowdwalk.sims.scenario.config import EpisodeConfig
+from crowdwalk.sims.scenario.crowd import Crowd
 
 pytestmark = pytest.mark.fullbody
 FULLBODY_FIELDS = {"fell", "fall_time", "fall_reason", "diverged", "pedestrian_contact_time",
                    "pedestrian_contact_bodies", "com_error_max", "zmp_outside_ratio",
-                   "foot_slip_max", "realtime_factor", "reduced"}
+                   "foot_slip_max", "realtime_factor", "collided",
+                   "body_min_distance_m", "body_within_sigma0"}
 
 
 @pytest.fixture(scope="module")
@@ -26,7 +30,7 @@ def walk_and_stop():
 
 
 def test_walks_20s_at_the_reference_speed_then_stops_and_stands(walk_and_stop) -> None:
-    s, tr = walk_and_stop.summary, walk_and_stop.trace
+    s, tr = walk_and_stop.summary.to_dict(), walk_and_stop.trace
     assert not s["fell"] and not s["diverged"]
     com = tr["com_measured"]
     t = tr["t"]
@@ -40,7 +44,7 @@ def test_walks_20s_at_the_reference_speed_then_stops_and_stands(walk_and_stop) -
     v = np.linalg.norm(np.diff(com[last, :2], axis=0), axis=1) / 0.1
     assert np.all(v < 0.02)
     assert np.all(np.abs(tr["base_height"][last] - tr["base_height"][40]) < 0.03)
-    assert s["reduced"]["collided"] is False
+    assert s["collided"] is False
 
 
 def test_the_stabiliser_gain_and_its_sign() -> None:
@@ -50,8 +54,8 @@ def test_the_stabiliser_gain_and_its_sign() -> None:
     for label, settings in (("off", FullBodySettings(stabilizer=False)),
                             ("negative", _negative_gain())):
         config = EpisodeConfig(M=1, Z=0, profile="talos", duration=12.0)
-        body = PhysicsBody(profile("talos"), no_crowd, 0.1, settings)
-        outcomes[label] = run_episode(config, body=body).summary
+        body = PhysicsBody(profile("talos"), no_crowd, 0.1, 1.0, settings)
+        outcomes[label] = run_episode(config, body=lambda _, b=body: b).summary.to_dict()
     assert outcomes["off"]["fell"]
     assert outcomes["negative"]["fell"]
     assert outcomes["negative"]["fall_time"] < 12.0
@@ -59,16 +63,16 @@ def test_the_stabiliser_gain_and_its_sign() -> None:
 
 def _negative_gain() -> FullBodySettings:
     s = FullBodySettings()
-    object.__setattr__(s, "dcm_gain", -0.6)  # bypass validation: the wrong sign on purpose
+    object.__setattr__(s.dcm, "gain", -0.6)  # bypass validation: the wrong sign on purpose
     return s
 
 
 def test_a_pedestrian_walking_into_the_standing_robot(tmp_path) -> None:
     crowd = Crowd(np.array([[2.0, 0.0]]), np.array([[-0.5, 0.0]]))
     config = EpisodeConfig(M=4, Z=1, profile="talos", duration=5.0, stop_at=0.0)
-    body = PhysicsBody(profile("talos"), crowd, 0.1)
-    r = run_episode(config, crowd=crowd, body=body)
-    s = r.summary
+    body = PhysicsBody(profile("talos"), crowd, 0.1, 1.0)
+    r = run_episode(config, crowd=crowd, body=lambda _: body)
+    s = r.summary.to_dict()
     assert s["pedestrian_contact_time"] is not None
     assert s["pedestrian_contact_bodies"]
     # Independent check: replay the recorded configurations and find the first sample at
@@ -96,9 +100,10 @@ def test_a_pedestrian_walking_into_the_standing_robot(tmp_path) -> None:
 
 def test_divergence_ends_the_episode_with_a_verdict() -> None:
     config = EpisodeConfig(M=4, Z=0, profile="talos", duration=3.0)
-    body = PhysicsBody(profile("talos"), Crowd(np.zeros((0, 2)), np.zeros((0, 2))), 0.1)
+    body = PhysicsBody(profile("talos"), Crowd(np.zeros((0, 2)), np.zeros((0, 2))), 0.1,
+                       1.0)
     body.d.qvel[10] = np.nan  # a corrupted state
-    s = run_episode(config, body=body).summary
+    s = run_episode(config, body=lambda _: body).summary.to_dict()
     assert s["diverged"] and not s["fell"]
     assert s["fall_reason"].startswith("MuJoCo state not finite or exploding at t = ")
     assert s["fall_time"] == pytest.approx(0.005)
@@ -111,7 +116,7 @@ def test_a_crowd_episode_the_reduced_model_completes(capsys, tmp_path) -> None:
     s = json.loads(capsys.readouterr().out)
     assert code == 0 and FULLBODY_FIELDS <= set(s)
     assert s["profile"] == "talos"
-    assert not s["reduced"]["collided"]
+    assert not s["collided"]
     assert not s["fell"] and not s["diverged"] and s["pedestrian_contact_time"] is None
     with np.load(trace) as tr:
         n = len(tr["t"])
@@ -125,10 +130,10 @@ def test_where_the_reduced_model_stops_the_humanoid_stands_until_touched() -> No
     stands, is touched by a pedestrian while standing, and does not fall."""
     config = EpisodeConfig(M=4, Z=16, seed=17, profile="talos")
     r = run_episode(config, body=full_body(config))
-    s, tr = r.summary, r.trace
-    assert s["reduced"]["collided"] and s["reduced"]["at_rest_at_collision"]
+    s, tr = r.summary.to_dict(), r.trace
+    assert s["collided"] and s["at_rest_at_collision"]
     assert s["pedestrian_contact_time"] is not None
-    assert s["pedestrian_contact_time"] > s["reduced"]["collision_time"]
+    assert s["pedestrian_contact_time"] > s["collision_time"]
     assert not s["fell"] and not s["diverged"]
     assert s["standing_at_contact"] and s["plan_at_rest_at_contact"]
     k = int(s["pedestrian_contact_time"] / 0.1)
@@ -151,8 +156,8 @@ def test_where_the_reduced_model_stops_the_humanoid_stands_until_the_contact(
     down beside the stance foot, at the support's nominal end; it now lands 0.4 s after its
     lift-off. The body stops, and falls only once a pedestrian has walked into it."""
     config = EpisodeConfig(M=M, Z=16, seed=seed, profile="talos")
-    s = run_episode(config, body=full_body(config)).summary
-    assert s["reduced"]["collided"] and s["reduced"]["at_rest_at_collision"]
+    s = run_episode(config, body=full_body(config)).summary.to_dict()
+    assert s["collided"] and s["at_rest_at_collision"]
     assert s["pedestrian_contact_time"] is not None and not s["diverged"]
     assert s["plan_at_rest_at_contact"] and s["standing_at_contact"]
     assert s["fall_time"] is None or s["fall_time"] > s["pedestrian_contact_time"]
@@ -164,7 +169,7 @@ def test_without_the_capture_shift_the_body_rolls_over_the_real_soles_edge() -> 
     the pedestrian finds the body on one sole."""
     config = EpisodeConfig(M=4, Z=16, seed=7, profile="talos")
     settings = FullBodySettings(capture_on_real_sole=False)
-    s = run_episode(config, body=full_body(config, settings=settings)).summary
+    s = run_episode(config, body=full_body(config, settings=settings)).summary.to_dict()
     assert s["plan_at_rest_at_contact"] and s["standing_at_contact"] is False
 
 
@@ -175,8 +180,8 @@ def test_after_an_untouched_stop_the_body_walks_the_plan_on() -> None:
     the full move, 10.5 cm, it fell at 19.99 s)."""
     config = EpisodeConfig(M=4, Z=16, seed=86, profile="talos")
     result = run_episode(config, body=full_body(config))
-    s, tr = result.summary, result.trace
-    assert s["reduced"]["collided"] and s["reduced"]["at_rest_at_collision"]
+    s, tr = result.summary.to_dict(), result.trace
+    assert s["collided"] and s["at_rest_at_collision"]
     assert s["pedestrian_contact_time"] is None
     assert not s["fell"] and not s["diverged"]
     after = tr["t"] >= 16.0

@@ -8,11 +8,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from models.description import TALOS
-from models.pinocchio_model import load
-from models.posture import LIMIT_MARGIN_RAD, walking_posture
-from planner import profile
-from wbc.ik import DifferentialIk, IkQp, IkSettings, polish
+from crowdwalk.models.description import TALOS
+from crowdwalk.models.pinocchio_model import load
+from crowdwalk.models.posture import LIMIT_MARGIN_RAD, walking_posture
+from crowdwalk.planner import profile
+from crowdwalk.wbc.ik import DifferentialIk, IkQp, IkSettings, polish
 
 pytestmark = pytest.mark.fullbody
 

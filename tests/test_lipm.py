@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from planner.lipm import Lipm, capture_point, cop, transition
+from crowdwalk.planner.lipm import Lipm, capture_point, cop, transition
 
 
 def _integrate(omega: float, x0: np.ndarray, u: float, duration: float, steps: int) -> np.ndarray:

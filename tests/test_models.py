@@ -5,11 +5,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from models.description import TALOS, robots_dir
-from models.mapping import JointMap
-from models.mujoco_model import build
-from models.pedestrians import PEDESTRIAN, place, robot_contacts
-from models.pinocchio_model import load
+from crowdwalk.models.description import TALOS, robots_dir
+from crowdwalk.models.mapping import JointMap
+from crowdwalk.models.mujoco_model import build
+from crowdwalk.models.pedestrians import PEDESTRIAN, place, robot_contacts
+from crowdwalk.models.pinocchio_model import load
 
 pytestmark = pytest.mark.fullbody
 
@@ -136,9 +136,9 @@ def test_a_pedestrian_walking_into_the_robot_is_reported_when_they_overlap(
 
 
 def test_walking_posture_and_the_derived_profile(pin_robot) -> None:
-    from models.posture import walking_posture
-    from models.profile import talos_profile
-    from planner import profile
+    from crowdwalk.models.posture import walking_posture
+    from crowdwalk.models.profile import talos_profile
+    from crowdwalk.planner import profile
 
     prof = talos_profile()
     assert profile("talos") is prof
@@ -163,7 +163,7 @@ def test_walking_posture_and_the_derived_profile(pin_robot) -> None:
 def test_the_talos_profile_walks_at_the_reference_speed() -> None:
     from conftest import walk
 
-    from planner import WalkingMpc, profile
+    from crowdwalk.planner import WalkingMpc, profile
 
     mpc = WalkingMpc(profile("talos"))
     states, _, _, _ = walk(mpc, 120, period=1)

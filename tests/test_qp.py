@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from planner.qp import (
+from crowdwalk.planner.qp import (
     DaqpBackend,
     ProxsuiteBackend,
     QpProblem,
@@ -11,7 +11,7 @@ from planner.qp import (
     kkt_residuals,
     make_backend,
 )
-from sims.bench import harvest_problems
+from crowdwalk.sims.cli.bench import harvest_problems
 
 
 @pytest.fixture(scope="module")

@@ -1,12 +1,23 @@
 """Rerun recordings, read back with rerun's own API."""
 
+import sqlite3
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
+import pinocchio as pin
 import pytest
 from rerun.chunk import RrdReader
 
-from sims.crowd import wall
-from sims.episode import EpisodeConfig, run_episode
-from sims.recording import EpisodeRecorder, write
+from crowdwalk.planner import profile
+from crowdwalk.sims.body.kinematic import KinematicEpisodeBody
+from crowdwalk.sims.body.physics import PhysicsBody
+from crowdwalk.sims.episode.loop import run_episode
+from crowdwalk.sims.output.recording import EpisodeRecorder, _quaternions_xyzw, write
+from crowdwalk.sims.scenario.config import EpisodeConfig
+from crowdwalk.sims.scenario.crowd import wall
+from crowdwalk.sims.study.grid import Grid
+from crowdwalk.sims.study.store import episode_id
+from crowdwalk.sims.study.sweep import run_sweep
 
 REDUCED_ENTITIES = {
     "/world/robot/com", "/world/robot/cop", "/world/robot/capture_point", "/world/robot/fov",
@@ -30,13 +41,10 @@ def _column(batches, name) -> list:
 
 
 def _record(tmp_path, config, crowd=None, body=None):
-    from sims.fullbody import BodyKeeper
-
     rec = EpisodeRecorder()
-    keeper = BodyKeeper(body) if body else None
-    result = run_episode(config, crowd=crowd, observer=rec, body=keeper)
+    result = run_episode(config, crowd=crowd, observer=rec, body=body)
     path = tmp_path / "ep.rrd"
-    write(path, result, rec, keeper.body if keeper else None)
+    write(path, result, rec)
     return result, _read(path), path
 
 
@@ -45,7 +53,7 @@ def test_reduced_recording(tmp_path, collides) -> None:
     config = EpisodeConfig(M=4, Z=11 if collides else 16, seed=2, duration=12.0)
     crowd = wall(11, 8.0, 0.8, -1.0) if collides else None
     result, chunks, path = _record(tmp_path, config, crowd)
-    assert result.summary["collided"] is collides
+    assert result.summary.to_dict()["collided"] is collides
     assert REDUCED_ENTITIES <= set(chunks)
     com = np.array(_column(chunks["/world/robot/com"], "Points3D:positions")).reshape(-1, 3)
     np.testing.assert_allclose(com[:, :2], result.trace["com"], atol=1e-6)  # float32 in rrd
@@ -58,12 +66,9 @@ def test_reduced_recording(tmp_path, collides) -> None:
 
 @pytest.mark.fullbody
 def test_fullbody_recording(tmp_path) -> None:
-    from planner import profile
-    from sims.fullbody import PhysicsBody
-
     config = EpisodeConfig(M=4, Z=4, seed=1, duration=3.0, profile="talos")
     result, chunks, _ = _record(tmp_path, config,
-                                body=lambda c: PhysicsBody(profile("talos"), c, 0.1))
+                                body=lambda c: PhysicsBody(profile("talos"), c, 0.1, 1.0))
     humanoid = [e for e in chunks if e.startswith("/world/humanoid/")]
     assert len(humanoid) > 30
     tf = chunks["/world/humanoid/base_link_0"]
@@ -76,11 +81,6 @@ def test_fullbody_recording(tmp_path) -> None:
 
 
 def test_sweep_records_every_kth_and_every_collision(tmp_path) -> None:
-    import sqlite3
-    from concurrent.futures import ThreadPoolExecutor
-
-    from sims.sweep import Grid, run_sweep
-
     grid = Grid(M=[4, 8], Z=[16], pos_unc=[0.0], vel_unc=[0.0], phase=[0], crowds=3,
                 duration=10.0)
     db, rec = tmp_path / "s.sqlite", tmp_path / "rec"
@@ -90,8 +90,6 @@ def test_sweep_records_every_kth_and_every_collision(tmp_path) -> None:
     rows = con.execute("SELECT episode_id, collided, recording FROM episodes").fetchall()
     con.close()
     order = {c.to_json(): i for i, c in enumerate(grid.configs())}
-    from sims.store import episode_id
-
     index = {episode_id(k): i for k, i in order.items()}
     for eid, collided, recording in rows:
         expected = index[eid] % 4 == 0 or bool(collided)
@@ -102,10 +100,6 @@ def test_sweep_records_every_kth_and_every_collision(tmp_path) -> None:
 
 
 def test_quaternions_against_pinocchio() -> None:
-    import pinocchio as pin
-
-    from sims.recording import _quaternions_xyzw
-
     rng = np.random.default_rng(0)
     rotations = np.array([pin.exp3(rng.normal(size=3) * 2) for _ in range(500)])
     ours = _quaternions_xyzw(rotations)
@@ -116,13 +110,10 @@ def test_quaternions_against_pinocchio() -> None:
 
 @pytest.mark.fullbody
 def test_kinematic_mode_recording(tmp_path) -> None:
-    from planner import profile
-    from sims.kinematic_body import KinematicEpisodeBody
-
     config = EpisodeConfig(M=4, Z=0, duration=2.0, profile="talos")
     result, chunks, _ = _record(
         tmp_path, config, body=lambda c: KinematicEpisodeBody(profile("talos"), c, 0.1))
-    assert result.summary["kinematic"] and result.summary["com_error_max"] < 5e-3
+    assert result.summary.body.kinematic and result.summary.body.com_error_max < 5e-3
     base = np.array(_column(chunks["/world/humanoid/base_link_0"],
                             "Transform3D:translation")).reshape(-1, 3)
     assert len(base) == 2.0 * 50

@@ -1,4 +1,4 @@
-"""The body's CoM reference when the plan stops (sims.standing)."""
+"""The body's CoM reference when the plan stops (crowdwalk.wbc.standing)."""
 
 import math
 
@@ -7,11 +7,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planner.gait import BOTH, LEFT
-from planner.plan import SupportPhase
-from sims.ground import rectangle_margin
-from sims.standing import StandingReference, shift_into_rectangle
-from wbc.tracker import FootTargets
+from crowdwalk.planner.gait import BOTH, LEFT
+from crowdwalk.planner.plan import SupportPhase
+from crowdwalk.sims.body.soles import rectangle_margin
+from crowdwalk.wbc.standing import StandingReference, shift_into_rectangle
+from crowdwalk.wbc.tracker import FootTargets
 
 COP_SIZE_M = (0.13, 0.07)
 coords = st.floats(-0.5, 0.5, allow_nan=False)
@@ -26,7 +26,7 @@ def _rotation(yaw: float) -> np.ndarray:
 @given(px=coords, py=coords, cx=coords, cy=coords, yaw=st.floats(-math.pi, math.pi),
        hx=st.floats(0.01, 0.2), hy=st.floats(0.01, 0.2))
 def test_the_shift_is_the_distance_to_the_rectangle(px, py, cx, cy, yaw, hx, hy) -> None:
-    """Checked against ``sims.ground.rectangle_margin`` (MuJoCo's row-major rotation): a
+    """Checked against ``crowdwalk.sims.body.soles.rectangle_margin`` (MuJoCo's row-major rotation): a
     point inside stays, a point outside moves by its distance, onto the edge."""
     point, centre, rot = np.array([px, py]), np.array([cx, cy]), _rotation(yaw)
     rot9 = np.eye(3)

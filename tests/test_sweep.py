@@ -12,10 +12,11 @@ from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
-import sims.sweep
-from sims.report import build_report, wilson
-from sims.store import Store
-from sims.sweep import Grid, run_sweep
+from crowdwalk.sims.study import sweep as study_sweep
+from crowdwalk.sims.study.grid import Grid
+from crowdwalk.sims.study.report import build_report, wilson
+from crowdwalk.sims.study.store import Store
+from crowdwalk.sims.study.sweep import STUDY_COLUMNS, run_sweep
 
 GRID = ["--M", "1,8", "--Z", "8,32", "--pos-unc", "0,0.3", "--vel-unc", "0", "--crowds", "3",
         "--duration", "10"]
@@ -24,7 +25,7 @@ VOLATILE = {"wall_s", "replan_ms_median", "replan_ms_max", "finished_at", "versi
 
 
 def _sweep(db, *extra, env=None, wait=True):
-    cmd = [sys.executable, "-m", "sims.cli", "sweep", *GRID, "--db", str(db), *extra]
+    cmd = [sys.executable, "-m", "crowdwalk", "sweep", *GRID, "--db", str(db), *extra]
     if not wait:
         return subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL,
                                 stderr=subprocess.DEVNULL, start_new_session=True)
@@ -93,34 +94,34 @@ def test_ray_backend_gives_the_same_rows(tmp_path, reference) -> None:
 
 
 def test_a_failing_episode_is_recorded_and_the_sweep_goes_on(tmp_path, monkeypatch) -> None:
-    real = sims.sweep.run_episode
+    real = study_sweep.run_episode
 
     def flaky(config, **kwargs):
         if config.seed == 1:
             raise RuntimeError("solver exploded")
         return real(config, **kwargs)
 
-    monkeypatch.setattr(sims.sweep, "run_episode", flaky)
+    monkeypatch.setattr(study_sweep, "run_episode", flaky)
     grid = Grid(M=[4], Z=[8], pos_unc=[0.0], vel_unc=[0.0], phase=[0], crowds=3, duration=3.0)
     db = tmp_path / "f.sqlite"
     out = run_sweep(grid.configs(), db, lambda: ThreadPoolExecutor(2), batch_size=1, quiet=True)
-    assert out["failed"] == 1 and out["rows"] == 3
-    with Store(db) as store:
+    assert out.failed == 1 and out.rows == 3
+    with Store(db, STUDY_COLUMNS) as store:
         failed = store.rows("failed")
         assert len(failed) == 1 and failed[0]["seed"] == 1
         assert failed[0]["error"].startswith("RuntimeError: solver exploded")
         assert len(store.rows("done")) == 2
-    monkeypatch.setattr(sims.sweep, "run_episode", real)  # a resume retries the failed one
+    monkeypatch.setattr(study_sweep, "run_episode", real)  # a resume retries the failed one
     out = run_sweep(grid.configs(), db, lambda: ThreadPoolExecutor(2), quiet=True)
-    assert out["ran"] == 1 and out["failed"] == 0 and out["rows"] == 3
+    assert out.ran == 1 and out.failed == 0 and out.rows == 3
 
 
 def test_report_counts_match_the_rows(reference, tmp_path) -> None:
     out = tmp_path / "report"
-    proc = subprocess.run([sys.executable, "-m", "sims.cli", "report", "--db", str(reference),
+    proc = subprocess.run([sys.executable, "-m", "crowdwalk", "report", "--db", str(reference),
                            "--out", str(out)], capture_output=True, text=True, check=True)
     assert "Table A" in proc.stdout and "Table B" in proc.stdout
-    with Store(reference) as store:
+    with Store(reference, STUDY_COLUMNS, readonly=True) as store:
         rows = store.rows()
     _, tables = build_report(rows)
     for (m, z), cell in tables["A"].items():
@@ -165,10 +166,10 @@ def test_wilson_interval() -> None:
     ],
 )
 def test_bad_sweep_input(tmp_path, argv, message) -> None:
-    from sims.cli import main
+    from crowdwalk.sims.cli.main import main
 
     db = tmp_path / "x.sqlite"
-    r = subprocess.run([sys.executable, "-m", "sims.cli", "sweep", *argv, "--db", str(db)],
+    r = subprocess.run([sys.executable, "-m", "crowdwalk", "sweep", *argv, "--db", str(db)],
                        capture_output=True, text=True)
     assert r.returncode == 2
     assert r.stderr == message + "\n"

@@ -7,13 +7,13 @@ import sys
 
 import pytest
 
-from sims.validate import disagreement, stratified_sample
+from crowdwalk.sims.study.validate import disagreement, stratified_sample
 
 pytestmark = pytest.mark.fullbody
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "sims.cli", *args], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "crowdwalk", *args], capture_output=True,
                           text=True, check=True, timeout=900)
 
 
@@ -43,9 +43,9 @@ def test_validate_a_two_scenario_study(tmp_path) -> None:
     report = _cli("report", "--db", str(db)).stdout
     assert "Full-body validation" in report
     assert "talos against the study's profile (paper)" in report
-    agree = sum(1 for r in body.values() if not r["reduced_collided"] and not r["fell"]
+    agree = sum(1 for r in body.values() if not r["collided"] and not r["fell"]
                 and not r["diverged"] and r["pedestrian_contact_time"] is None)
-    safe = sum(1 for r in body.values() if not r["reduced_collided"])
+    safe = sum(1 for r in body.values() if not r["collided"])
     cells = [ln for ln in report.splitlines() if ln.startswith("| 4 |") and "agree" in ln]
     assert len(cells) == 1
     counted = [int(t.split("/")[0]) for t in cells[0].split("|")[2:-1] if "agree" in t]
@@ -66,26 +66,26 @@ def test_stratified_sample_spans_the_strata() -> None:
 
 
 @pytest.mark.parametrize(("row", "kind"), [
-    ({"reduced_collided": 0, "fell": 0, "diverged": 0, "pedestrian_contact_time": None}, None),
-    ({"reduced_collided": 0, "fell": 1, "diverged": 0, "fall_time": 5.0,
+    ({"collided": 0, "fell": 0, "diverged": 0, "pedestrian_contact_time": None}, None),
+    ({"collided": 0, "fell": 1, "diverged": 0, "fall_time": 5.0,
       "pedestrian_contact_time": None}, "fell on its own"),
-    ({"reduced_collided": 0, "fell": 0, "diverged": 0, "pedestrian_contact_time": 3.0},
+    ({"collided": 0, "fell": 0, "diverged": 0, "pedestrian_contact_time": 3.0},
      "contact while the reduced model said collision-free"),
-    ({"reduced_collided": 1, "fell": 1, "diverged": 0, "fall_time": 5.0,
+    ({"collided": 1, "fell": 1, "diverged": 0, "fall_time": 5.0,
       "pedestrian_contact_time": None}, "fell on its own"),
-    ({"reduced_collided": 1, "fell": 1, "diverged": 0, "fall_time": 5.0,
+    ({"collided": 1, "fell": 1, "diverged": 0, "fall_time": 5.0,
       "pedestrian_contact_time": 6.0}, "fell on its own"),
-    ({"reduced_collided": 1, "reduced_collision_time": 4.0, "fell": 1, "diverged": 0,
+    ({"collided": 1, "collision_time": 4.0, "fell": 1, "diverged": 0,
       "fall_time": 5.0, "pedestrian_contact_time": None},
      "fell on its own after the stop, untouched"),
-    ({"reduced_collided": 1, "reduced_collision_time": 6.0, "fell": 1, "diverged": 0,
+    ({"collided": 1, "collision_time": 6.0, "fell": 1, "diverged": 0,
       "fall_time": 5.0, "pedestrian_contact_time": None}, "fell on its own"),
-    ({"reduced_collided": 1, "fell": 1, "diverged": 0, "fall_time": 7.0,
+    ({"collided": 1, "fell": 1, "diverged": 0, "fall_time": 7.0,
       "pedestrian_contact_time": 6.0, "standing_at_contact": 1}, None),
-    ({"reduced_collided": 1, "fell": 1, "diverged": 0, "fall_time": 7.0,
+    ({"collided": 1, "fell": 1, "diverged": 0, "fall_time": 7.0,
       "pedestrian_contact_time": 6.0, "standing_at_contact": 0},
      "on one sole when touched, then fell"),
-    ({"reduced_collided": 1, "fell": 0, "diverged": 0, "pedestrian_contact_time": 6.0,
+    ({"collided": 1, "fell": 0, "diverged": 0, "pedestrian_contact_time": 6.0,
       "standing_at_contact": 0}, None),
 ])
 def test_disagreement_kinds(row: dict, kind: str | None) -> None:

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from conftest import check_plan, walk
 
-from planner import RIGHT, MpcSettings, RobotProfile, StepRegion
+from crowdwalk.planner import RIGHT, MpcSettings, RobotProfile, StepRegion
 
 
 def test_every_plan_of_a_20s_walk_satisfies_the_constraints(mpc) -> None:
@@ -97,7 +97,7 @@ def test_bad_profile_names_the_parameter(kwargs, name) -> None:
 
 
 def test_initial_state_is_feet_side_by_side(mpc) -> None:
-    from planner import GaitState
+    from crowdwalk.planner import GaitState
 
     g = GaitState.initial(mpc.profile, mpc.settings)
     assert g.foot_side == RIGHT

@@ -4,15 +4,15 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from models.description import TALOS
-from models.pinocchio_model import load
-from models.posture import walking_posture
-from planner import Navigator, WalkingMpc, profile
-from planner.plan import SupportPhase
-from wbc.ik import IkError
-from wbc.kinematic import KinematicBody
-from wbc.swing import SwingTrajectory
-from wbc.tracker import WholeBodyTracker
+from crowdwalk.models.description import TALOS
+from crowdwalk.models.pinocchio_model import load
+from crowdwalk.models.posture import walking_posture
+from crowdwalk.planner import Navigator, WalkingMpc, profile
+from crowdwalk.planner.plan import SupportPhase
+from crowdwalk.wbc.ik import IkError
+from crowdwalk.wbc.kinematic import KinematicBody
+from crowdwalk.wbc.swing import SwingTrajectory
+from crowdwalk.wbc.tracker import WholeBodyTracker
 
 pytestmark = pytest.mark.fullbody
 

@@ -34,9 +34,9 @@ import numpy as np
 import pinocchio as pin
 import proxsuite
 
-from models.pinocchio_model import PinocchioRobot
-from planner.params import require
-from wbc.tasks import BaseOrientationTask, ComTask, FrameTask, PostureTask, Task
+from crowdwalk.models.pinocchio_model import PinocchioRobot
+from crowdwalk.planner.params import require
+from crowdwalk.wbc.tasks import BaseOrientationTask, ComTask, FrameTask, PostureTask, Task
 
 
 @dataclass(frozen=True)

@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from planner.plan import SupportPhase
-from wbc.tracker import WholeBodyTracker
+from crowdwalk.planner.plan import SupportPhase
+from crowdwalk.wbc.tracker import WholeBodyTracker
 
 
 @dataclass

@@ -19,13 +19,13 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from models.pinocchio_model import PinocchioRobot
-from planner.gait import BOTH, LEFT, RIGHT
-from planner.lipm import transition, transitions
-from planner.params import RobotProfile
-from planner.plan import SupportPhase
-from wbc.ik import DifferentialIk, IkError, IkSettings
-from wbc.swing import SwingTrajectory
+from crowdwalk.models.pinocchio_model import PinocchioRobot
+from crowdwalk.planner.gait import BOTH, LEFT, RIGHT
+from crowdwalk.planner.lipm import transition, transitions
+from crowdwalk.planner.params import RobotProfile
+from crowdwalk.planner.plan import SupportPhase
+from crowdwalk.wbc.ik import DifferentialIk, IkError, IkSettings
+from crowdwalk.wbc.swing import SwingTrajectory
 
 #: Duration of the swing that sets the free foot down beside the stance foot when the plan
 #: ends captured on one support [s] (the nominal single support lasts 0.7 s). Measured on

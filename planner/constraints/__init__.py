@@ -1,11 +1,11 @@
 """Linear constraints of the walking MPC, one per module."""
 
-from planner.constraints.base import Constraint, Context, Equality
-from planner.constraints.capture import TerminalCapture
-from planner.constraints.collision import CollisionAvoidance
-from planner.constraints.cop import CopInSupport
-from planner.constraints.reach import ComReach
-from planner.constraints.step_region import StepInRegion
+from crowdwalk.planner.constraints.base import Constraint, Context, Equality
+from crowdwalk.planner.constraints.capture import TerminalCapture
+from crowdwalk.planner.constraints.collision import CollisionAvoidance
+from crowdwalk.planner.constraints.cop import CopInSupport
+from crowdwalk.planner.constraints.reach import ComReach
+from crowdwalk.planner.constraints.step_region import StepInRegion
 
 __all__ = [
     "CollisionAvoidance",

@@ -12,9 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.gait import Schedule
-from planner.layout import Layout
-from planner.params import RobotProfile
+from crowdwalk.planner.gait import Schedule
+from crowdwalk.planner.layout import Layout
+from crowdwalk.planner.params import RobotProfile
 
 
 @dataclass(frozen=True)

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner.constraints.base import Context, Equality
-from planner.gait import Schedule
-from planner.layout import Layout
+from crowdwalk.planner.constraints.base import Context, Equality
+from crowdwalk.planner.gait import Schedule
+from crowdwalk.planner.layout import Layout
 
 
 class TerminalCapture(Equality):

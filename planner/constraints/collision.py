@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner.layout import Layout
+from crowdwalk.planner.layout import Layout
 
 
 def normals(com_lin_m: np.ndarray, people_m: np.ndarray) -> np.ndarray:

@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner.constraints.base import Constraint, Context
-from planner.gait import Schedule
-from planner.layout import Layout
+from crowdwalk.planner.constraints.base import Constraint, Context
+from crowdwalk.planner.gait import Schedule
+from crowdwalk.planner.layout import Layout
 
 
 class ComReach(Constraint):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from wbc.tasks.base import Task
+from crowdwalk.wbc.tasks.base import Task
 
 
 class ComTask(Task):

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from wbc.tasks.base import Task
+from crowdwalk.wbc.tasks.base import Task
 
 
 class FrameTask(Task):

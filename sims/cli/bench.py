@@ -8,9 +8,16 @@ import time
 
 import numpy as np
 
-from planner.qp import DaqpBackend, ProxsuiteBackend, QpBackend, QpProblem, QpResult
-from sims.crowd import wall
-from sims.episode import EpisodeConfig, run_episode
+from crowdwalk.models.description import TALOS
+from crowdwalk.models.pinocchio_model import load
+from crowdwalk.models.posture import walking_posture
+from crowdwalk.planner import Navigator, WalkingMpc
+from crowdwalk.planner.qp import DaqpBackend, ProxsuiteBackend, QpBackend, QpProblem, QpResult
+from crowdwalk.sims.body.factory import full_body
+from crowdwalk.sims.episode.loop import run_episode
+from crowdwalk.sims.scenario.config import EpisodeConfig
+from crowdwalk.sims.scenario.crowd import wall
+from crowdwalk.wbc.tracker import WholeBodyTracker
 
 
 class RecordingBackend(QpBackend):
@@ -108,14 +115,14 @@ def bench_episode(repeats: int = 5) -> dict:
     walls, replans, rates = [], [], []
     for seed in range(repeats):
         r = run_episode(EpisodeConfig(M=1, Z=32, seed=seed))
-        s = r.summary
+        s, v = r.summary, r.summary.reduced
         simulated = len(r.trace["t"]) * 0.1
-        walls.append(s["wall_s"])
-        replans.append(s["replan_ms_median"])
-        rates.append(simulated / s["wall_s"])
-        print(f"seed {seed}: wall {s['wall_s']:.3f} s for {simulated:.1f} simulated s, "
-              f"re-plan median {s['replan_ms_median']:.3f} ms (max {s['replan_ms_max']:.2f}), "
-              f"Newton mean {s['newton_iterations_mean']:.2f}, collided {s['collided']}")
+        walls.append(s.wall_s)
+        replans.append(v.replan_ms_median)
+        rates.append(simulated / s.wall_s)
+        print(f"seed {seed}: wall {s.wall_s:.3f} s for {simulated:.1f} simulated s, "
+              f"re-plan median {v.replan_ms_median:.3f} ms (max {v.replan_ms_max:.2f}), "
+              f"Newton mean {v.newton_iterations_mean:.2f}, collided {v.collided}")
     print(f"Z=32 M=1: episode wall median {np.median(walls):.3f} s, re-plan median "
           f"{np.median(replans):.3f} ms, {np.median(rates):.0f} simulated s per wall s")
     return {"wall_s": float(np.median(walls)), "replan_ms": float(np.median(replans))}
@@ -123,15 +130,8 @@ def bench_episode(repeats: int = 5) -> dict:
 
 def bench_wbc(seconds: float = 10.0) -> dict:
     """One IK tick split into kinematics, QP assembly and solve, over a kinematic walk."""
-    from models.description import TALOS
-    from models.pinocchio_model import load
-    from models.posture import walking_posture
-    from planner import Navigator, WalkingMpc
-    from planner import profile as get_profile
-    from wbc.tracker import WholeBodyTracker
-
     print(f"machine: {machine()}")
-    prof = get_profile("talos")
+    prof = EpisodeConfig(profile="talos").robot
     robot = load(TALOS)
     tracker = WholeBodyTracker(robot, prof, walking_posture(robot, prof.com_height_m))
     mpc = WalkingMpc(prof)
@@ -168,22 +168,18 @@ def bench_wbc(seconds: float = 10.0) -> dict:
 
 def bench_fullbody(seconds: float = 10.0) -> dict:
     """Real-time factor of a crowd-free full-body walk, split into physics, IK and the rest."""
-    from planner import profile as get_profile
-    from sims.fullbody import PhysicsBody
-
     print(f"machine: {machine()}")
-    prof = get_profile("talos")
     config = EpisodeConfig(M=4, Z=0, profile="talos", duration=seconds)
-    r = run_episode(config, body=lambda crowd: PhysicsBody(prof, crowd, 0.1))
-    s = r.summary
-    wall = s["wall_s"] - s["setup_s"]
+    r = run_episode(config, body=full_body(config))
+    b = r.summary.body
+    wall = r.summary.wall_s - b.setup_s
     planning = sum(rec.wall_s for rec in r.replans)
-    rest = wall - s["physics_s"] - s["ik_s"] - planning
-    print(f"{seconds:.0f} s crowd-free walk on Talos (1 ms physics, 200 Hz IK), fell: {s['fell']}")
-    print(f"  set-up {s['setup_s']:.2f} s (models, walking posture, settling), then")
-    print(f"  wall {wall:.2f} s: physics {s['physics_s']:.2f} s, IK {s['ik_s']:.2f} s, "
+    rest = wall - b.physics_s - b.ik_s - planning
+    print(f"{seconds:.0f} s crowd-free walk on Talos (1 ms physics, 200 Hz IK), fell: {b.fell}")
+    print(f"  set-up {b.setup_s:.2f} s (models, walking posture, settling), then")
+    print(f"  wall {wall:.2f} s: physics {b.physics_s:.2f} s, IK {b.ik_s:.2f} s, "
           f"planning {planning:.3f} s, checks and logging {rest:.2f} s")
-    print(f"  real-time factor {s['realtime_factor']:.2f} (physics alone "
-          f"{seconds / s['physics_s']:.1f})")
-    return {"realtime_factor": s["realtime_factor"], "physics_s": s["physics_s"],
-            "ik_s": s["ik_s"], "planning_s": planning, "wall_s": wall, "setup_s": s["setup_s"]}
+    print(f"  real-time factor {b.realtime_factor:.2f} (physics alone "
+          f"{seconds / b.physics_s:.1f})")
+    return {"realtime_factor": b.realtime_factor, "physics_s": b.physics_s, "ik_s": b.ik_s,
+            "planning_s": planning, "wall_s": wall, "setup_s": b.setup_s}

@@ -1,4 +1,4 @@
-"""The ``crowdwalk`` command line (see shared INTERFACES: names here are a public contract).
+"""The ``crowdwalk`` command line.
 
 Exit codes: 0 done (whatever the episode's outcome), 2 bad input (one line on stderr naming
 the option and what was expected; no output file left behind), 1 an internal error.
@@ -7,9 +7,24 @@ the option and what was expected; no output file left behind), 1 an internal err
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
+import os
+import shutil
 import sys
 from pathlib import Path
+
+from crowdwalk.sims.body.factory import full_body
+from crowdwalk.sims.cli import bench
+from crowdwalk.sims.episode.loop import run_episode
+from crowdwalk.sims.output.files import check_writable, write_npz
+from crowdwalk.sims.output.recording import EpisodeRecorder, write
+from crowdwalk.sims.scenario.config import EpisodeConfig
+from crowdwalk.sims.study.executors import executor_factory
+from crowdwalk.sims.study.grid import Grid, grid_from_preset
+from crowdwalk.sims.study.report import write_report
+from crowdwalk.sims.study.sweep import run_sweep
+from crowdwalk.sims.study.validate import run_validation
 
 
 class BadInput(Exception):
@@ -119,9 +134,6 @@ def _sample(text: str) -> int | None:
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
-    import os
-    import shutil
-
     if not Path(args.path).is_file():
         raise BadInput(f"crowdwalk view: no recording at {args.path!r}")
     viewer = shutil.which("rerun")
@@ -132,9 +144,6 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
-    from sims.executors import executor_factory
-    from sims.validate import run_validation
-
     if not Path(args.db).is_file():
         raise BadInput(f"crowdwalk validate: --db: no database at {args.db!r}")
     try:
@@ -143,15 +152,11 @@ def _cmd_validate(args: argparse.Namespace) -> int:
                                 recordings_dir=args.recordings)
     except ValueError as e:
         raise BadInput(f"crowdwalk validate: {e}") from None
-    print(json.dumps(result))
+    print(json.dumps(dataclasses.asdict(result)))
     return 0
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from sims.executors import executor_factory
-    from sims.files import check_writable
-    from sims.sweep import Grid, grid_from_preset, run_sweep
-
     explicit = {"M": args.M, "Z": args.Z, "pos_unc": args.pos_unc, "vel_unc": args.vel_unc,
                 "phase": args.phase, "crowds": args.crowds, "duration": args.duration,
                 "profile": args.profile}
@@ -178,13 +183,11 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     configs = grid.configs()
     result = run_sweep(configs, args.db, factory, quiet=args.quiet,
                        rerun_every=args.rerun_every, recordings_dir=args.recordings)
-    print(json.dumps(result))
+    print(json.dumps(dataclasses.asdict(result)))
     return 0
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    from sims.report import write_report
-
     if not Path(args.db).is_file():
         raise BadInput(f"crowdwalk report: --db: no database at {args.db!r}")
     print(write_report(args.db, args.out))
@@ -192,9 +195,6 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def _cmd_episode(args: argparse.Namespace) -> int:
-    from sims.episode import EpisodeConfig, run_episode
-    from sims.files import check_writable, write_npz
-
     try:
         if args.no_stabilizer and not args.fullbody:
             raise ValueError("--no-stabilizer: expected together with --fullbody")
@@ -208,35 +208,23 @@ def _cmd_episode(args: argparse.Namespace) -> int:
             check_writable(args.trace, "--trace")
         if args.rerun:
             check_writable(args.rerun, "--rerun")
+        body = (full_body(config, stabilizer=not args.no_stabilizer, kinematic=args.kinematic)
+                if args.fullbody else None)
     except ValueError as e:
         raise BadInput(f"crowdwalk episode: {_as_option(str(e))}") from None
-    body = None
-    if args.fullbody:
-        from sims.fullbody import full_body
-
-        body = full_body(config, stabilizer=not args.no_stabilizer, kinematic=args.kinematic)
-    recorder = None
-    if args.rerun:
-        from sims.recording import EpisodeRecorder
-
-        recorder = EpisodeRecorder()
-    if body is not None:
-        from sims.fullbody import BodyKeeper
-
-        body = BodyKeeper(body)  # the recording draws the body
+    recorder = EpisodeRecorder() if args.rerun else None
     result = run_episode(config, body=body, observer=recorder)
     if args.trace:
         write_npz(args.trace, result.trace)
     if recorder is not None:
-        from sims.recording import write
-
-        write(args.rerun, result, recorder, body.body if body is not None else None,
-              config.settings.sample_s, config.settings.perception_range_m)
+        write(args.rerun, result, recorder, config.settings.sample_s,
+              config.settings.perception_range_m)
+    summary = result.summary.to_dict()
     if args.json:
-        print(json.dumps(result.summary))
+        print(json.dumps(summary, allow_nan=False))
     else:
-        for key, value in result.summary.items():
-            print(f"{key:>24}: {value}")
+        for key, value in summary.items():
+            print(f"{key:>32}: {value}")
     return 0
 
 
@@ -251,8 +239,6 @@ def _as_option(message: str) -> str:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from sims import bench
-
     if args.what == "planner":
         bench.bench_planner(args.repeats or 200)
     elif args.what == "episode":

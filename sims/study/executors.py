@@ -1,17 +1,22 @@
 """Thin ``concurrent.futures.Executor`` adapters for the sweep: local processes and Ray.
 
 Each backend only has to run ``fn(*args)`` somewhere and hand back a ``Future``; gathering,
-writing and resuming stay in ``sims.sweep``.
+writing and resuming stay in ``crowdwalk.sims.study.jobs``.
 """
 
 from __future__ import annotations
 
 import os
-from concurrent.futures import Executor, Future
-
-from sims.sweep import local_executor
+from concurrent.futures import Executor, Future, ProcessPoolExecutor
+from multiprocessing import get_context
 
 INSTALL_CLUSTER = "pip install 'crowdwalk[cluster]'"
+
+
+def local_executor(workers: int | None) -> Executor:
+    """A process pool with the spawn context (no fork of a threaded parent)."""
+    return ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1,
+                               mp_context=get_context("spawn"))
 
 
 class RayExecutor(Executor):

@@ -11,31 +11,27 @@ validation resumes like a sweep. Every disagreement is recorded (``.rrd``) under
 
 from __future__ import annotations
 
-import json
+import time
 import traceback
 from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
 
-from sims.store import Store
+from crowdwalk.sims.body.factory import full_body
+from crowdwalk.sims.episode.loop import run_episode
+from crowdwalk.sims.episode.results import EpisodeSummary
+from crowdwalk.sims.output.recording import EpisodeRecorder, write
+from crowdwalk.sims.scenario.config import EpisodeConfig
+from crowdwalk.sims.study.jobs import RunCounts, run_jobs
+from crowdwalk.sims.study.store import Store, has_table
+from crowdwalk.sims.study.sweep import STUDY_COLUMNS
 
 SAMPLE_SEED = 20190704
-FULLBODY_COLUMNS: dict[str, str] = {
-    "M": "INTEGER", "Z": "INTEGER", "seed": "INTEGER", "pos_unc": "REAL", "vel_unc": "REAL",
-    "phase": "INTEGER", "profile": "TEXT", "duration": "REAL",
-    "fell": "INTEGER", "fall_time": "REAL", "fall_reason": "TEXT", "diverged": "INTEGER",
-    "pedestrian_contact_time": "REAL", "pedestrian_contact_bodies": "TEXT",
-    "standing_at_contact": "INTEGER", "plan_at_rest_at_contact": "INTEGER",
-    "com_error_max": "REAL", "com_error_median": "REAL", "zmp_outside_ratio": "REAL",
-    "zmp_margin_min": "REAL", "stance_tilt_max": "REAL", "foot_slip_max": "REAL",
-    "realtime_factor": "REAL", "collided": "INTEGER", "collision_time": "REAL",
-    "at_rest_at_collision": "INTEGER", "speed_at_collision": "REAL", "min_distance": "REAL",
-    "reduced_collided": "INTEGER", "reduced_collision_time": "REAL",
-    "reduced_at_rest_at_collision": "INTEGER", "reduced_min_distance": "REAL",
-    "study_profile": "TEXT", "study_collided": "INTEGER", "recording": "TEXT",
-    "wall_s": "REAL", "version": "TEXT",
-}
+#: The validation table's columns: the full-body episode's summary (its own reduced verdict
+#: and the body's), and the study's verdict of the same scenario.
+FULLBODY_COLUMNS: dict[str, str] = {**EpisodeSummary.columns(body=True),
+                                    "study_profile": "TEXT", "study_collided": "INTEGER"}
 SCENARIO = ("M", "Z", "seed", "pos_unc", "vel_unc", "phase", "duration")
 
 
@@ -65,12 +61,6 @@ def stratified_sample(rows: list[dict], size: int | None, seed: int = SAMPLE_SEE
 
 def run_fullbody_batch(jobs: list[dict]) -> list[dict]:
     """Worker side: full-body episodes of study scenarios; never raises."""
-    import time
-
-    from sims.episode import EpisodeConfig, run_episode, version
-    from sims.fullbody import BodyKeeper, full_body
-    from sims.recording import EpisodeRecorder, write
-
     out = []
     for job in jobs:
         scenario = {k: job[k] for k in SCENARIO}
@@ -79,18 +69,13 @@ def run_fullbody_batch(jobs: list[dict]) -> list[dict]:
                "finished_at": time.time()}
         try:
             config = EpisodeConfig(profile="talos", **scenario)
-            keeper, recorder = BodyKeeper(full_body(config)), EpisodeRecorder()
-            result = run_episode(config, observer=recorder, body=keeper)
-            s = result.summary
-            reduced = s["reduced"]
-            row.update({k: s[k] for k in FULLBODY_COLUMNS if k in s and k not in scenario})
-            row.update({f"reduced_{k}": reduced[k] for k in reduced})
-            row["pedestrian_contact_bodies"] = json.dumps(s["pedestrian_contact_bodies"])
-            row["version"] = version()
+            recorder = EpisodeRecorder()
+            result = run_episode(config, observer=recorder, body=full_body(config))
+            row.update(result.summary.to_dict())
             if disagreement(row) is not None:  # always recorded
                 path = Path(job["recordings_dir"]) / f"{job['episode_id']}.rrd"
                 path.parent.mkdir(parents=True, exist_ok=True)
-                write(path, result, recorder, keeper.body, config.settings.sample_s,
+                write(path, result, recorder, config.settings.sample_s,
                       config.settings.perception_range_m)
                 row["recording"] = str(path)
             row.update(status="done", error=None)
@@ -115,7 +100,7 @@ def disagreement(row: dict) -> str | None:
     contact = row["pedestrian_contact_time"] is not None
     fell = bool(row["fell"]) or bool(row["diverged"])
     after_contact = fell and contact and (row["fall_time"] or 0) >= row["pedestrian_contact_time"]
-    if not row["reduced_collided"]:
+    if not row["collided"]:
         if after_contact:
             return "fell after a pedestrian contact"
         if fell:
@@ -124,7 +109,7 @@ def disagreement(row: dict) -> str | None:
             return "contact while the reduced model said collision-free"
         return None
     if fell and not after_contact:
-        stop = row.get("reduced_collision_time")
+        stop = row.get("collision_time")
         if stop is not None and (row["fall_time"] or 0) >= stop:
             return "fell on its own after the stop, untouched"
         return "fell on its own"
@@ -134,10 +119,10 @@ def disagreement(row: dict) -> str | None:
 
 
 def run_validation(db: str | Path, sample: int | None, executor_factory, quiet: bool = False,
-                   recordings_dir: str | Path = "logs/validate") -> dict:
-    from sims.sweep import run_jobs
-
-    with Store(db) as study:
+                   recordings_dir: str | Path = "logs/validate") -> RunCounts:
+    """Re-run a stratified sample of the study in ``db`` as full-body episodes, into its
+    table ``fullbody``; the study's table is only read."""
+    with Store(db, STUDY_COLUMNS, readonly=True) as study:
         rows = study.rows("done")
     if not rows:
         raise ValueError(f"--db: no finished episodes in {str(db)!r}")
@@ -147,7 +132,7 @@ def run_validation(db: str | Path, sample: int | None, executor_factory, quiet: 
                                "study_profile": r["profile"],
                                "recordings_dir": str(recordings_dir)})
             for r in picked]
-    with Store(db, table="fullbody", columns=FULLBODY_COLUMNS) as store:
+    with Store(db, FULLBODY_COLUMNS, table="fullbody") as store:
         return run_jobs(jobs, store, run_fullbody_batch, executor_factory, batch_size=1,
                         quiet=quiet)
 
@@ -155,11 +140,9 @@ def run_validation(db: str | Path, sample: int | None, executor_factory, quiet: 
 def agreement_report(db: str | Path) -> str:
     """Markdown: agreement per (M, Z), the disagreements, and talos against the study's
     profile (paper, for the paper study) on the same scenarios."""
-    from sims.store import tables
-
-    if "fullbody" not in tables(db):
+    if not has_table(db, "fullbody"):
         return ""
-    with Store(db, table="fullbody", columns=FULLBODY_COLUMNS) as store:
+    with Store(db, FULLBODY_COLUMNS, table="fullbody", readonly=True) as store:
         rows = store.rows("done")
     if not rows:
         return ""
@@ -168,7 +151,7 @@ def agreement_report(db: str | Path) -> str:
     for r in rows:
         c = cells[(r["M"], r["Z"])]
         c[0] += 1
-        safe = not r["reduced_collided"]
+        safe = not r["collided"]
         body_ok = not r["fell"] and not r["diverged"] and r["pedestrian_contact_time"] is None
         c[1] += safe
         c[2] += safe and body_ok
@@ -188,7 +171,7 @@ def agreement_report(db: str | Path) -> str:
             c = cells.get((m, z))
             texts.append("" if c is None else f"{c[2]}/{c[1]} agree ({c[0]} run)")
         lines.append(f"| {m} | " + " | ".join(texts) + " |")
-    collided = [r for r in rows if r["reduced_collided"]]
+    collided = [r for r in rows if r["collided"]]
     contact = sum(r["pedestrian_contact_time"] is not None for r in collided)
     fell_after = sum(1 for r in collided if disagreement(r) is None and r["fell"])  # agreeing
     standing = sum(bool(r.get("standing_at_contact")) for r in collided)
@@ -206,9 +189,9 @@ def agreement_report(db: str | Path) -> str:
                          f"{r['vel_unc']:g} | {kind} | {times} | {r['recording'] or ''} |")
     else:
         lines.append("None.")
-    differ = sum(bool(r["reduced_collided"]) != bool(r["study_collided"]) for r in rows)
-    t_only = sum(bool(r["reduced_collided"]) and not r["study_collided"] for r in rows)
-    p_only = sum(bool(r["study_collided"]) and not r["reduced_collided"] for r in rows)
+    differ = sum(bool(r["collided"]) != bool(r["study_collided"]) for r in rows)
+    t_only = sum(bool(r["collided"]) and not r["study_collided"] for r in rows)
+    p_only = sum(bool(r["study_collided"]) and not r["collided"] for r in rows)
     study = ", ".join(sorted({r["study_profile"] for r in rows}))
     lines += ["", f"### Reduced verdicts: talos against the study's profile ({study})", "",
               "| scenarios | different verdicts | collided only with talos | "

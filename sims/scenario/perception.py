@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner import Obstacles
+from crowdwalk.planner import Obstacles
 
 
 def uniform_in_disc(rng: np.random.Generator, count: int, radius: float) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""``crowdwalk report``: the study's tables (PROTOCOL section 10) and plots from a database.
+"""``crowdwalk report``: the study's tables and plots from a database, opened read-only.
 
 Table A counts collisions per planning period M and crowd size Z (over crowds and
 uncertainties), Table B per uncertainty pair and M (over crowds and crowd sizes). Each cell
@@ -15,7 +15,9 @@ from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
 
-from sims.store import Store
+from crowdwalk.sims.study.store import Store
+from crowdwalk.sims.study.sweep import STUDY_COLUMNS
+from crowdwalk.sims.study.validate import agreement_report
 
 
 def wilson(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
@@ -143,12 +145,28 @@ def build_report(rows: list[dict]) -> tuple[str, dict]:
     return "\n".join(lines), {"A": a, "B": b, "paired": pairs}
 
 
-def write_report(db: str | Path, out: str | Path | None) -> str:
-    from sims.validate import agreement_report
+def failed_section(failed: list[dict], shown: int = 20) -> list[str]:
+    """Markdown lines on the episodes that failed (none: no lines)."""
+    if not failed:
+        return []
+    lines = ["### Failed episodes", "",
+             f"{len(failed)} episodes failed and are not counted above (a resumed sweep "
+             "retries them):", ""]
+    for r in sorted(failed, key=lambda r: r["episode_id"])[:shown]:
+        error = (r.get("error") or "").splitlines()[0] if r.get("error") else ""
+        lines.append(f"- `{r['episode_id']}` M {r['M']}, Z {r['Z']}, seed {r['seed']}: {error}")
+    if len(failed) > shown:
+        lines.append(f"- and {len(failed) - shown} more")
+    return [*lines, ""]
 
-    with Store(db) as store:
+
+def write_report(db: str | Path, out: str | Path | None) -> str:
+    """The report of the study in ``db``; with ``out``, also its files there."""
+    with Store(db, STUDY_COLUMNS, readonly=True) as store:
         rows = store.rows("done")
+        failed = store.rows("failed")
     text, tables = build_report(rows)
+    text = "\n".join([text, *failed_section(failed)])
     validation = agreement_report(db)
     if validation:
         text = f"{text}\n{validation}"

@@ -6,7 +6,8 @@ drawn on the floor: footsteps executed (blue left, red right), the CoM path walk
 the plan over the horizon (black), the perception circle and each perceived person's
 sigma(t) disc at the end of the horizon.
 
-    MUJOCO_GL=egl python -m sims.snapshot --seed 6 --time 9.0 --out docs/crowd_episode.png
+    MUJOCO_GL=egl python -m crowdwalk.sims.output.snapshot --seed 6 --time 9.0 \
+        --out docs/crowd_episode.png
 """
 
 from __future__ import annotations
@@ -17,8 +18,15 @@ import os
 
 import mujoco
 import numpy as np
+from PIL import Image  # matplotlib's dependency, installed with the report extra
 
-from sims.recording import CIRCLE, EpisodeRecorder
+from crowdwalk.models.description import TALOS
+from crowdwalk.models.mujoco_model import build_spec
+from crowdwalk.models.pedestrians import place
+from crowdwalk.sims.body.factory import full_body
+from crowdwalk.sims.episode.loop import run_episode
+from crowdwalk.sims.output.recording import CIRCLE, EpisodeRecorder
+from crowdwalk.sims.scenario.config import EpisodeConfig
 
 
 def _geom(scene, kind, size, pos, rgba, mat=None) -> None:
@@ -43,8 +51,6 @@ def _line(scene, a, b, width, rgba) -> None:
 
 def _lit_model(desc, pedestrians: int, width: int, height: int) -> mujoco.MjModel:
     """The episode's model with a light, a chequered floor and a sky (qpos layout unchanged)."""
-    from models.mujoco_model import build_spec
-
     spec = build_spec(desc, pedestrians)
     spec.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
                      builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, rgb1=[0.82, 0.82, 0.8],
@@ -63,22 +69,18 @@ def _lit_model(desc, pedestrians: int, width: int, height: int) -> mujoco.MjMode
 
 def render(seed: int, time_s: float, out: str, width: int = 1280, height: int = 720,
            M: int = 4, Z: int = 16) -> None:
-    from PIL import Image  # matplotlib's dependency, installed with the report extra
-
-    from sims.episode import EpisodeConfig, run_episode
-    from sims.fullbody import BodyKeeper, full_body
-
-    config = EpisodeConfig(M=M, Z=Z, seed=seed, profile="talos", duration=time_s + 0.1)
-    keeper, recorder = BodyKeeper(full_body(config)), EpisodeRecorder()
-    result = run_episode(config, observer=recorder, body=keeper)
-    body, tr = keeper.body, result.trace
+    config = EpisodeConfig(M=M, Z=Z, seed=seed, profile="talos",
+                           duration=round(time_s / 0.1) * 0.1 + 0.1)
+    recorder = EpisodeRecorder()
+    result = run_episode(config, observer=recorder, body=full_body(config))
+    tr = result.trace
     k = min(round(time_s / 0.1), len(tr["t"]) - 1)
-    m = _lit_model(body.mj.desc, Z, width, height)
+    m = _lit_model(TALOS, Z, width, height)
     d = mujoco.MjData(m)
     d.qpos[:] = tr["q"][k]
     if Z:
-        d.mocap_pos[body.mj.pedestrian_mocap, :2] = tr["people"][k]
-        d.mocap_pos[body.mj.pedestrian_mocap, 2] = 0.875
+        mocap = np.array([m.body_mocapid[m.body(f"pedestrian_{j}").id] for j in range(Z)])
+        place(d, mocap, tr["people"][k])
     mujoco.mj_forward(m, d)
     renderer = mujoco.Renderer(m, height, width)
     cam = mujoco.MjvCamera()

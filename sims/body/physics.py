@@ -1,4 +1,4 @@
-"""Full-body episodes: the reduced-model plans walked by Talos in MuJoCo, headless.
+"""The physics body: a humanoid in MuJoCo that walks the plans of a reduced episode.
 
 Per MPC sample (0.1 s) the whole-body IK runs 20 ticks of 5 ms on its own Pinocchio model
 (kinematic integration); each tick's joint configuration is sent to MuJoCo's position servos
@@ -6,99 +6,72 @@ for 5 physics steps of 1 ms, and the pedestrians (mocap capsules) are moved to t
 positions. The MPC re-plans on the reduced model exactly as in a reduced episode, so the
 episode also carries the reduced model's verdict of the same plans.
 
-Stabiliser (``--no-stabilizer`` turns it off): divergent-component-of-motion feedback on the
-IK's CoM target, ``c_cmd = c_ref + k (xi_ref - xi_measured)`` on x and y, with the measured
-CoM and CoM velocity of MuJoCo and ``k = dcm_gain = 0.6``: when the body lags behind the plan
-its CoM target moves further ahead, which moves the ZMP back under the plan's CoP.
-
-When the plan stops, the body's CoM reference departs from it (``sims.standing``): at rest on
-both feet it moves towards the middle of the feet, by at most 6 cm, and a plan that stops on
-one support has its capture point shifted into the real stance sole, which can have landed
-centimetres off the plan's footstep. The CoM tracking error is measured against this body
-reference (the plan itself while walking).
+The IK's CoM target is the plan's CoM, corrected by DCM feedback from the measured CoM state
+(``crowdwalk.wbc.stabilizer``). When the plan stops, the body's CoM reference departs from
+the plan's (``crowdwalk.wbc.standing``): at rest on both feet it moves towards the middle of
+the feet, by at most 6 cm, and a plan that stops on one support has its capture point shifted
+into the real stance sole, which can have landed centimetres off the plan's footstep. The CoM
+tracking error is measured against this body reference (the plan itself while walking).
 
 At the first pedestrian contact the verdict records whether the body stood on both soles
-(``standing_at_contact``; its CoM may still be moving towards the middle of the feet) and whether
-the plan was over (``plan_at_rest_at_contact``).
+(``standing_at_contact``; its CoM may still be moving towards the middle of the feet) and
+whether the plan was over (``plan_at_rest_at_contact``).
 
-Verdict: fell when the base drops below ``fall_height_m`` (0.55 m; walking: ~1.0 m), the
-torso tilts more than 30 degrees, or a robot geom other than the soles touches the floor;
-diverged when the state is not finite or explodes (|qvel| > 1e3) — either ends the episode.
+The body fell when its base drops below ``fall_height_m`` (0.55 m; walking: about 1.0 m),
+its torso tilts more than 30 degrees, or a robot geom other than the soles touches the floor;
+it diverged when the state is not finite or explodes (|qvel| > 1e3). Either ends its walk.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 
-from models.description import TALOS, RobotDescription
-from models.mapping import JointMap
-from models.mujoco_model import MujocoRobot, PhysicsSettings, build
-from models.pedestrians import place, robot_contacts
-from models.pinocchio_model import load
-from models.posture import walking_posture
-from planner.gait import BOTH
-from planner.params import RobotProfile
-from planner.plan import SupportPhase
-from sims.crowd import Crowd
-from sims.ground import (
-    GroundContacts,
-    convex_hull,
-    polygon_margin,
-    rectangle_margin,
-    sole_corners,
-)
-from sims.standing import StandingReference
-from wbc.ik import IkError, IkSettings
-from wbc.tracker import WholeBodyTracker
-
-
-@dataclass(frozen=True)
-class FullBodySettings:
-    stabilizer: bool = True
-    dcm_gain: float = 0.6
-    max_correction_m: float = 0.1  # bound on the stabiliser's shift of the CoM target [m]
-    standing_rate: float = 4.0  # of the CoM's move to the middle of the feet at rest [rad/s]
-    #: A plan that stops on one support is captured inside the real stance sole
-    #: (``sims.standing``).
-    capture_on_real_sole: bool = True
-    #: Bound on the CoM reference's move towards the middle of the feet at rest [m].
-    max_rest_offset_m: float = 0.06
-    #: Robot-pedestrian contacts are scanned at every physics step once someone is this close
-    #: to the CoM (capsule radius 0.25 m + the arms' reach, with room) [m].
-    contact_scan_m: float = 1.5
-    fall_height_m: float = 0.55
-    max_tilt_rad: float = math.radians(30.0)
-    settle_s: float = 0.3  # standing still before the episode's first sample
-    max_qvel: float = 1e3
-    physics: PhysicsSettings = field(default_factory=PhysicsSettings)
-    ik: IkSettings = field(default_factory=IkSettings)
-
-    def __post_init__(self) -> None:
-        if self.dcm_gain < 0:
-            raise ValueError(f"dcm_gain: expected >= 0, received {self.dcm_gain!r}")
+from crowdwalk.models.description import TALOS, RobotDescription
+from crowdwalk.models.mapping import JointMap
+from crowdwalk.models.mujoco_model import MujocoRobot, build
+from crowdwalk.models.pedestrians import place, robot_contacts
+from crowdwalk.models.pinocchio_model import load
+from crowdwalk.models.posture import walking_posture
+from crowdwalk.planner.gait import BOTH
+from crowdwalk.planner.params import RobotProfile
+from crowdwalk.planner.plan import SupportPhase
+from crowdwalk.sims.body.ground import GroundContacts
+from crowdwalk.sims.body.log import BodyLog
+from crowdwalk.sims.body.settings import FullBodySettings
+from crowdwalk.sims.body.soles import convex_hull, polygon_margin, rectangle_margin, sole_corners
+from crowdwalk.sims.episode.results import BodyVerdict
+from crowdwalk.sims.scenario.crowd import Crowd
+from crowdwalk.wbc.ik import IkError
+from crowdwalk.wbc.stabilizer import DcmStabilizer
+from crowdwalk.wbc.standing import StandingReference
+from crowdwalk.wbc.tracker import WholeBodyTracker
 
 
 class PhysicsBody:
-    """The humanoid that walks the plans of a reduced episode (``run_episode(body=...)``)."""
+    """The humanoid in MuJoCo that walks the plans of a reduced episode (a ``Body``).
+
+    ``sigma0_m`` is the separation the plans keep between the CoM and every person [m]; the
+    verdict says whether the measured CoM kept it too.
+    """
 
     def __init__(self, profile: RobotProfile, crowd: Crowd, sample_s: float,
-                 settings: FullBodySettings | None = None,
+                 sigma0_m: float, settings: FullBodySettings | None = None,
                  desc: RobotDescription = TALOS) -> None:
         self.settings = s = settings or FullBodySettings()
         self.profile = profile
         self.crowd = crowd
-        self.pin = load(desc)
-        q_walk = walking_posture(self.pin, profile.com_height_m)
-        self.tracker = WholeBodyTracker(self.pin, profile, q_walk, s.ik)
+        self.sigma0_m = sigma0_m
+        self.robot = load(desc)
+        q_walk = walking_posture(self.robot, profile.com_height_m)
+        self.tracker = WholeBodyTracker(self.robot, profile, q_walk, s.ik)
         self.mj: MujocoRobot = build(desc, pedestrians=crowd.size, physics=s.physics)
         self.m = self.mj.model
         self.d = self.mj.data()
-        self.jmap = JointMap(self.pin.model, self.mj)
+        self.jmap = JointMap(self.robot.model, self.mj)
         self.ground = GroundContacts(self.m, self.mj.floor_geom, self.mj.sole_geoms,
                                      self.mj.robot_geoms)
         self.root = mujoco.mj_name2id(self.m, mujoco.mjtObj.mjOBJ_BODY, desc.root_link)
@@ -106,6 +79,7 @@ class PhysicsBody:
         self.sole_bodies = [mujoco.mj_name2id(self.m, mujoco.mjtObj.mjOBJ_BODY, n)
                             for n in (desc.left_sole, desc.right_sole)]
         self.omega = profile.omega
+        self.stabilizer = DcmStabilizer(profile.omega, s.dcm) if s.stabilizer else None
         self.q_ik = self.tracker.q0.copy()
         self._c_cmd = np.array([0.0, 0.0, profile.com_height_m])
         self.steps_per_tick = round(s.ik.dt_s / s.physics.timestep_s)
@@ -118,13 +92,11 @@ class PhysicsBody:
                                           s.max_rest_offset_m)
         self._nearest_person_m = float("inf")
         self._ticks = 0
-        from sims.recording import ROBOT_RATE_HZ
-
-        self._robot_every = max(1, round(1.0 / (ROBOT_RATE_HZ * s.ik.dt_s)))
+        self._frame_every = max(1, round(1.0 / (s.frame_rate_hz * s.ik.dt_s)))
         self._bad_warnings = np.array([int(w) for w in (mujoco.mjtWarning.mjWARN_BADQPOS,
                                                         mujoco.mjtWarning.mjWARN_BADQVEL,
                                                         mujoco.mjtWarning.mjWARN_BADQACC)])
-        self.log = _BodyLog()
+        self.log = BodyLog()
         self._reset()
         self.ended: str | None = None  # "fell" or "diverged"
         self.message: str | None = None
@@ -168,12 +140,10 @@ class PhysicsBody:
             t = t_s + (i + 1) * dt
             c_ref = plan_com[i] + self.standing.offset_m
             c_cmd[:2] = c_ref
-            if s.stabilizer:
+            if self.stabilizer is not None:
                 com, vel = self._measured  # after the previous tick's physics steps
-                xi_error = (plan_dcm[i] + self.standing.offset_m + self.standing.rate_mps / w
-                            - com[:2] - vel[:2] / w)
-                c_cmd[:2] += np.clip(s.dcm_gain * xi_error, -s.max_correction_m,
-                                     s.max_correction_m)
+                dcm_ref = plan_dcm[i] + self.standing.offset_m + self.standing.rate_mps / w
+                c_cmd[:2] += self.stabilizer.correction(dcm_ref, com, vel)
             w0 = time.perf_counter()
             try:
                 feet = tr.set_targets(t, c_cmd, phase, plan_com_m=c_ref)
@@ -202,15 +172,15 @@ class PhysicsBody:
             if verdict:
                 return verdict
             self._ticks += 1
-            if self._ticks % self._robot_every == 0:
-                self.log.robot_t.append(t)
-                self.log.robot_q.append(self.jmap.q_from_mujoco(d.qpos))
+            if self._ticks % self._frame_every == 0:
+                self.log.frame_t.append(t)
+                self.log.frame_q.append(self.jmap.q_from_mujoco(d.qpos))
         self._record_sample()
         return None
 
-    def robot_frames(self) -> tuple[np.ndarray, list[np.ndarray]]:
-        """Times [s] and Pinocchio configurations of the measured body at ``ROBOT_RATE_HZ``."""
-        return np.asarray(self.log.robot_t), self.log.robot_q
+    def frames(self) -> tuple[np.ndarray, list[np.ndarray]]:
+        """Times [s] and Pinocchio configurations of the measured body at its frame rate."""
+        return np.asarray(self.log.frame_t), self.log.frame_q
 
     def _real_sole(self, side: int) -> tuple[np.ndarray, np.ndarray] | None:
         """MuJoCo's pose of the sole of ``side``, ``(centre (2,) [m], world_from_sole
@@ -291,9 +261,9 @@ class PhysicsBody:
             dist = np.hypot(people[:, 0] - com[0], people[:, 1] - com[1])
             nearest = self._nearest_person_m = float(dist.min())
             log.min_distance = min(log.min_distance, nearest)
-            if log.collision is None and nearest < 1.0:
+            if log.within_sigma0 is None and nearest < self.sigma0_m:
                 speed = math.hypot(vel[0], vel[1])
-                log.collision = (t, plan_at_rest and speed < 0.1, speed)
+                log.within_sigma0 = (t, not (plan_at_rest and speed < 0.1), speed)
         return None
 
     def _record_sample(self) -> None:
@@ -305,40 +275,44 @@ class PhysicsBody:
         log.q.append(self.d.qpos.copy())
 
     # -- results ----------------------------------------------------------------------------
-    def summary(self, wall_s: float) -> dict:
-        """The body's verdict; ``wall_s`` is the wall time of the walk (the episode's loop,
+    def verdict(self, walk_s: float) -> BodyVerdict:
+        """The body's verdict; ``walk_s`` is the wall time of the walk (the episode's loop,
         without building the body), so the real-time factor is walked time over it [s / s]."""
         log = self.log
         margins = np.array(log.zmp_margin) if log.zmp_margin else np.zeros(0)
         com_err = np.array(log.com_error) if log.com_error else np.zeros(1)
-        coll = log.collision
-        return {
-            "fell": self.ended == "fell",
-            "fall_time": log.fall_time if self.ended else None,
-            "fall_reason": log.fall_reason if self.ended == "fell" else self.message,
-            "diverged": self.ended == "diverged",
-            "pedestrian_contact_time": log.contact_time,
-            "pedestrian_contact_bodies": log.contact_bodies,
-            "standing_at_contact": log.contact_standing,
-            "plan_at_rest_at_contact": log.contact_plan_at_rest,
-            "com_error_max": float(com_err.max()),
-            "com_error_median": float(np.median(com_err)),
-            # The contact CoP cannot leave the polygon: "left" means on its edge (within
+        near = log.within_sigma0
+        return BodyVerdict(
+            fell=self.ended == "fell",
+            fall_time=log.fall_time if self.ended else None,
+            fall_reason=log.fall_reason if self.ended == "fell" else self.message,
+            diverged=self.ended == "diverged",
+            pedestrian_contact_time=log.contact_time,
+            pedestrian_contact_bodies=tuple(log.contact_bodies),
+            standing_at_contact=log.contact_standing,
+            plan_at_rest_at_contact=log.contact_plan_at_rest,
+            com_error_max=float(com_err.max()),
+            com_error_median=float(np.median(com_err)),
+            # The contact CoP cannot leave the polygon: "outside" means on its edge (within
             # 1 mm: the foot tips about it); "near" within 1 cm of it.
-            "zmp_outside_ratio": float(np.mean(margins < 1e-3)) if len(margins) else 0.0,
-            "zmp_near_edge_ratio": float(np.mean(margins < 1e-2)) if len(margins) else 0.0,
-            "zmp_margin_min": float(margins.min()) if len(margins) else None,
-            "stance_tilt_max": float(log.stance_tilt),
-            "foot_slip_max": float(log.slip),
-            "realtime_factor": self._ticks * self.tracker.dt_s / wall_s if wall_s > 0 else None,
-            "collided": coll is not None,
-            "collision_time": None if coll is None else coll[0],
-            "at_rest_at_collision": None if coll is None else bool(coll[1]),
-            "speed_at_collision": None if coll is None else coll[2],
-            "min_distance": None if not np.isfinite(log.min_distance) else log.min_distance,
-            "physics_s": self.wall["physics"],
-            "ik_s": self.wall["ik"],
-        }
+            zmp_outside_ratio=float(np.mean(margins < 1e-3)) if len(margins) else 0.0,
+            zmp_near_edge_ratio=float(np.mean(margins < 1e-2)) if len(margins) else 0.0,
+            zmp_margin_min=float(margins.min()) if len(margins) else None,
+            stance_tilt_max=float(log.stance_tilt),
+            foot_slip_max=float(log.slip),
+            body_min_distance_m=(float(log.min_distance) if np.isfinite(log.min_distance)
+                                 else None),
+            body_within_sigma0=near is not None,
+            body_within_sigma0_time=None if near is None else near[0],
+            body_within_sigma0_while_moving=None if near is None else bool(near[1]),
+            body_speed_at_sigma0=None if near is None else near[2],
+            realtime_factor=self._ticks * self.tracker.dt_s / walk_s if walk_s > 0 else None,
+            setup_s=0.0,
+            physics_s=self.wall["physics"],
+            ik_s=self.wall["ik"],
+            kinematic=False,
+            foot_error_max=None,
+        )
 
     def trace(self, rows: int) -> dict[str, np.ndarray]:
         log = self.log
@@ -354,54 +328,3 @@ class PhysicsBody:
                 "zmp_measured": pad(log.zmp, (2,)),
                 "q": pad(log.q, (self.m.nq,))}
 
-
-def full_body(config, stabilizer: bool = True, settings: FullBodySettings | None = None,
-              kinematic: bool = False):
-    """The ``body`` argument of ``run_episode`` for a full-body episode of ``config``
-    (physics in MuJoCo, or the kinematic mode)."""
-    from dataclasses import replace
-
-    import planner
-    from sims.kinematic_body import KinematicEpisodeBody
-
-    s = replace(settings or FullBodySettings(), stabilizer=stabilizer)
-    prof = planner.profile(config.profile)
-    cls = KinematicEpisodeBody if kinematic else PhysicsBody
-    return lambda crowd: cls(prof, crowd, config.settings.sample_s, s)
-
-
-class BodyKeeper:
-    """A ``body`` factory for ``run_episode`` that keeps the body it built (recordings and
-    pictures draw it after the episode)."""
-
-    def __init__(self, make) -> None:
-        self.make = make
-        self.body: PhysicsBody | None = None
-
-    def __call__(self, crowd: Crowd) -> PhysicsBody:
-        self.body = self.make(crowd)
-        return self.body
-
-
-@dataclass
-class _BodyLog:
-    com_measured: list = field(default_factory=list)
-    base_height: list = field(default_factory=list)
-    zmp: list = field(default_factory=list)
-    q: list = field(default_factory=list)
-    com_error: list = field(default_factory=list)
-    zmp_margin: list = field(default_factory=list)
-    last_zmp: np.ndarray | None = None
-    contact_time: float | None = None
-    contact_bodies: list = field(default_factory=list)
-    contact_people: list = field(default_factory=list)
-    contact_standing: bool | None = None
-    contact_plan_at_rest: bool | None = None
-    fall_time: float | None = None
-    fall_reason: str | None = None
-    stance_tilt: float = 0.0
-    slip: float = 0.0
-    min_distance: float = float("inf")
-    collision: tuple | None = None
-    robot_t: list = field(default_factory=list)  # the measured body for recordings
-    robot_q: list = field(default_factory=list)

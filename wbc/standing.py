@@ -27,9 +27,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner.gait import BOTH
-from planner.plan import SupportPhase
-from wbc.tracker import FootTargets
+from crowdwalk.planner.gait import BOTH
+from crowdwalk.planner.plan import SupportPhase
+from crowdwalk.wbc.tracker import FootTargets
 
 _NO_SHIFT = np.zeros(2)  # never written to
 

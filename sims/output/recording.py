@@ -21,20 +21,24 @@ Entities (the floor plane is z = 0, the reduced model drawn at z = 0 too):
 - ``plots/...``: distance to the nearest person, CoM speed, re-plan time, Newton iterations;
   full body: CoM tracking error, measured ZMP against the planned CoP.
 - ``world/humanoid/...`` (full body): the URDF's visual meshes, stored once, moved by one
-  transform per mesh at ``ROBOT_RATE_HZ`` (50 Hz) from the measured configuration.
+  transform per mesh at the body's frame rate (50 Hz) from the measured configuration.
 """
 
 from __future__ import annotations
 
+import json
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
+import rerun as rr
+import rerun.blueprint as rrb
 
-from sims.episode import EpisodeObserver
+from crowdwalk.sims.episode.loop import EpisodeObserver, EpisodeResult
+from crowdwalk.sims.output.files import atomic_path
 
-ROBOT_RATE_HZ = 50
 COLOURS = {0: (60, 120, 230), 1: (220, 70, 60), 2: (150, 150, 150)}
 CIRCLE = np.stack([np.cos(np.linspace(0, 2 * np.pi, 49)), np.sin(np.linspace(0, 2 * np.pi, 49)),
                    np.zeros(49)], axis=1)
@@ -90,27 +94,22 @@ def _z0(xy: np.ndarray, z: float = 0.0) -> np.ndarray:
     return out
 
 
-def write(path: str | os.PathLike, result, recorder: EpisodeRecorder, body=None,
+def write(path: str | os.PathLike, result: EpisodeResult, recorder: EpisodeRecorder,
           sample_s: float = 0.1, perception_range_m: float = 4.0) -> None:
-    """Write the recording of an episode atomically (temporary file, then rename)."""
-    import rerun as rr
-
-    from sims.files import atomic_path
-
+    """Write the recording of an episode atomically (temporary file, then rename); with the
+    body that walked it, if any (``result.body``)."""
     with atomic_path(path, suffix=".rrd") as tmp:
         rec = rr.RecordingStream("crowdwalk", recording_id=str(Path(path).stem))
         rec.save(str(tmp))
         rec.send_blueprint(_blueprint())
         _write_reduced(rec, result, recorder, sample_s, perception_range_m)
-        if body is not None:
-            _write_body(rec, result, body)
+        if result.body is not None:
+            _write_body(rec, result, result.body)
         rec.flush()
         rec.disconnect()
 
 
 def _blueprint():
-    import rerun.blueprint as rrb
-
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Spatial3DView(origin="world", name="scene"),
@@ -128,8 +127,6 @@ def _blueprint():
 
 
 def _write_reduced(rec, result, recorder: EpisodeRecorder, dt: float, fov_m: float) -> None:
-    import rerun as rr
-
     tr = result.trace
     n = len(tr["t"])
     times = [rr.TimeColumn("time", duration=tr["t"]),
@@ -164,8 +161,6 @@ def _write_reduced(rec, result, recorder: EpisodeRecorder, dt: float, fov_m: flo
 
 
 def _write_replans(rec, recorder: EpisodeRecorder, dt: float) -> None:
-    import rerun as rr
-
     reps = recorder.replans
     if not reps:
         return
@@ -215,30 +210,28 @@ def _write_replans(rec, recorder: EpisodeRecorder, dt: float) -> None:
 
 
 def _write_events(rec, result, dt: float) -> None:
-    import rerun as rr
-
     s, tr = result.summary, result.trace
     events = []
     for r in result.replans:
         if r.infeasible:
             events.append((r.sample * dt, "WARN", "infeasible re-plan: fallback on the last plan",
                            None))
-    reduced = s.get("reduced", s)
-    if reduced.get("collided"):
-        t = reduced["collision_time"]
+    reduced, body = s.reduced, s.body
+    if reduced.collided:
+        t = reduced.collision_time
         k = min(int(t / dt), len(tr["t"]) - 1)
-        state = "at rest" if reduced["at_rest_at_collision"] else "MOVING"
+        state = "at rest" if reduced.at_rest_at_collision else "MOVING"
         events.append((t, "ERROR", f"collision (reduced model), robot {state}", tr["com"][k]))
-    if s.get("pedestrian_contact_time") is not None:
-        t = s["pedestrian_contact_time"]
+    if body is not None and body.pedestrian_contact_time is not None:
+        t = body.pedestrian_contact_time
         k = min(int(t / dt), len(tr["t"]) - 1)
         events.append((t, "ERROR", "pedestrian contact: "
-                       + ", ".join(s["pedestrian_contact_bodies"]), tr["com"][k]))
-    if s.get("fell") or s.get("diverged"):
-        t = s["fall_time"]
+                       + ", ".join(body.pedestrian_contact_bodies), tr["com"][k]))
+    if body is not None and (body.fell or body.diverged):
+        t = body.fall_time
         k = min(int(t / dt), len(tr["t"]) - 1)
-        events.append((t, "CRITICAL", f"{'fell' if s['fell'] else 'diverged'}: "
-                       f"{s['fall_reason']}", tr["com"][k]))
+        events.append((t, "CRITICAL", f"{'fell' if body.fell else 'diverged'}: "
+                       f"{body.fall_reason}", tr["com"][k]))
     for t, level, text, where in sorted(events, key=lambda e: e[0]):
         rec.set_time("time", duration=t)
         rec.set_time("sample", sequence=round(t / dt))
@@ -249,15 +242,10 @@ def _write_events(rec, result, dt: float) -> None:
 
 
 def _com_height(trace) -> float:
-    import json
-
     return float(json.loads(str(trace["config"]))["robot"]["com_height_m"])
 
 
 def _write_body(rec, result, body) -> None:
-    import pinocchio as pin
-    import rerun as rr
-
     tr = result.trace
     times_all = [rr.TimeColumn("time", duration=tr["t"]),
                  rr.TimeColumn("sample", sequence=np.arange(len(tr["t"])))]
@@ -270,12 +258,12 @@ def _write_body(rec, result, body) -> None:
                      columns=rr.Scalars.columns(scalars=tr["cop"][:, 0]))
     rec.send_columns("world/robot/com_measured", indexes=times_all, columns=rr.Points3D.columns(
         positions=tr["com_measured"], radii=np.full(len(tr["t"]), 0.03)))
-    t_q, qs = body.robot_frames()
+    t_q, qs = body.frames()
     if not len(t_q):
         return
-    model = body.pin.model
+    model = body.robot.model
     data = model.createData()
-    meshes = body.pin.visual_meshes()
+    meshes = body.robot.visual_meshes()
     frames = [m.frame_id for m in meshes]
     translation = np.zeros((len(t_q), len(meshes), 3))
     rotation = np.zeros((len(t_q), len(meshes), 3, 3))

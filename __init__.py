@@ -1,0 +1,15 @@
+"""crowdwalk: crowd-navigation MPC for biped humanoids, on the reduced model and in full-body
+physics.
+
+The repository's root is this package: ``crowdwalk.planner`` (the MPC, robot-agnostic),
+``crowdwalk.models`` (robot descriptions, Pinocchio and MuJoCo models, pedestrians),
+``crowdwalk.wbc`` (whole-body IK and the references it tracks) and ``crowdwalk.sims``
+(scenarios, episodes, bodies, the study pipeline, outputs and the command line).
+"""
+
+from importlib.metadata import PackageNotFoundError, version
+
+try:
+    __version__ = version("crowdwalk")
+except PackageNotFoundError:  # imported from a checkout that was not installed
+    __version__ = "0+unknown"

@@ -1,0 +1,45 @@
+"""What an episode asks of a body that walks its plans.
+
+``run_episode(config, body=factory)`` builds the body with ``factory(crowd)`` and, at every
+MPC sample, hands it the reduced model's state and input and the support phase. The body
+answers whether it must stop (it fell or diverged); at the end it gives its verdict, its
+per-sample trace and the configurations it went through, for recordings and pictures.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Protocol
+
+import numpy as np
+
+from crowdwalk.models.pinocchio_model import PinocchioRobot
+from crowdwalk.planner.plan import SupportPhase
+from crowdwalk.sims.episode.results import BodyVerdict
+from crowdwalk.sims.scenario.crowd import Crowd
+
+
+class Body(Protocol):
+    #: The body's kinematic model (Pinocchio), which recordings draw.
+    robot: PinocchioRobot
+
+    def advance(self, t_s: float, x: np.ndarray, u: np.ndarray, phase: SupportPhase,
+                plan_at_rest: bool) -> str | None:
+        """Walk the sample ``[t_s, t_s + T]`` from the reduced state ``x (2, 3)`` (CoM
+        position, velocity, acceleration per axis) with the input ``u (2,)`` in ``phase``;
+        ``plan_at_rest``: the plan has reached its terminal captured state. Returns
+        ``"fell"`` or ``"diverged"`` to end the body's walk, else None."""
+
+    def verdict(self, walk_s: float) -> BodyVerdict:
+        """The verdict; ``walk_s`` is the wall time of the walk (without building the
+        body) [s]."""
+
+    def trace(self, rows: int) -> dict[str, np.ndarray]:
+        """Per-sample arrays of ``rows`` rows (NaN where the body did not get to)."""
+
+    def frames(self) -> tuple[np.ndarray, list[np.ndarray]]:
+        """Times ``(F,)`` [s] and Pinocchio configurations of the body, at its frame rate."""
+
+
+#: Builds a body for an episode's crowd.
+BodyFactory = Callable[[Crowd], Body]

@@ -1,0 +1,32 @@
+"""The bodies a full-body episode can walk its plans with."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from crowdwalk.models.description import TALOS, RobotDescription
+from crowdwalk.sims.body.base import BodyFactory
+from crowdwalk.sims.body.kinematic import KinematicEpisodeBody
+from crowdwalk.sims.body.physics import PhysicsBody
+from crowdwalk.sims.body.settings import FullBodySettings
+from crowdwalk.sims.scenario.config import EpisodeConfig
+
+
+def full_body(config: EpisodeConfig, stabilizer: bool = True,
+              settings: FullBodySettings | None = None, kinematic: bool = False,
+              desc: RobotDescription = TALOS) -> BodyFactory:
+    """The ``body`` argument of ``run_episode`` for a full-body episode of ``config``:
+    physics in MuJoCo, or the IK on its own model (``kinematic``).
+
+    The plans must be made for this body: ``config``'s profile is the one derived from
+    ``desc`` (its name is the description's).
+    """
+    if config.profile_name != desc.name:
+        raise ValueError(f"profile: expected {desc.name!r} for a full-body episode (the profile "
+                         f"derived from the body), received {config.profile_name!r}")
+    s = replace(settings or FullBodySettings(), stabilizer=stabilizer)
+    robot = config.robot
+    dt, sigma0 = config.settings.sample_s, config.settings.min_distance_m
+    if kinematic:
+        return lambda crowd: KinematicEpisodeBody(robot, crowd, dt, s, desc)
+    return lambda crowd: PhysicsBody(robot, crowd, dt, sigma0, s, desc)

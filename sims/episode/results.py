@@ -1,0 +1,137 @@
+"""What an episode returns: the reduced model's verdict, the body's verdict beside it, and
+the summary that carries both.
+
+Each verdict is a frozen dataclass; its fields are the names of the JSON summary and the
+columns of the results store (``columns``), so no field list is written twice. The body's
+fields never share a name with the reduced model's: a full-body episode has both verdicts.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import types
+import typing
+from dataclasses import dataclass
+
+from crowdwalk.sims.scenario.config import EpisodeConfig
+
+_SQL = {bool: "INTEGER", int: "INTEGER", float: "REAL", str: "TEXT"}
+
+
+@dataclass(frozen=True)
+class ReducedVerdict:
+    """The reduced model's verdict of an episode (its plans executed by the LIPM)."""
+
+    collided: bool
+    collision_time: float | None  # [s]
+    collision_person: int | None
+    at_rest_at_collision: bool | None  # in the terminal captured state (passive safety)
+    speed_at_collision: float | None  # CoM speed [m/s]
+    min_distance: float | None  # CoM to the nearest person over the episode [m]
+    distance_travelled: float  # CoM along x [m]
+    replans: int
+    infeasible_replans: int
+    fallback_samples: int
+    qp_solves: int
+    newton_iterations_mean: float
+    replan_ms_median: float
+    replan_ms_max: float
+
+
+@dataclass(frozen=True)
+class BodyVerdict:
+    """A body's verdict of the same plans (``crowdwalk.sims.body``)."""
+
+    fell: bool
+    fall_time: float | None  # [s]
+    fall_reason: str | None  # also why a body diverged
+    diverged: bool
+    pedestrian_contact_time: float | None  # first robot-pedestrian contact [s]
+    pedestrian_contact_bodies: tuple[str, ...]
+    standing_at_contact: bool | None  # both soles on the floor at the first contact
+    plan_at_rest_at_contact: bool | None
+    com_error_max: float  # measured CoM against its reference, horizontal [m]
+    com_error_median: float  # [m]
+    zmp_outside_ratio: float | None  # ticks with the ZMP within 1 mm of the polygon's edge
+    zmp_near_edge_ratio: float | None  # within 1 cm
+    zmp_margin_min: float | None  # [m]
+    stance_tilt_max: float  # [rad]
+    foot_slip_max: float  # [m]
+    body_min_distance_m: float | None  # measured CoM to the nearest person [m]
+    #: The measured CoM came within sigma0 of a person; when, at what speed, and whether
+    #: the body was then walking (plan not at rest, or CoM faster than 0.1 m/s).
+    body_within_sigma0: bool
+    body_within_sigma0_time: float | None  # [s]
+    body_within_sigma0_while_moving: bool | None
+    body_speed_at_sigma0: float | None  # [m/s]
+    realtime_factor: float | None  # walked time over the walk's wall time
+    setup_s: float  # building the body: models, posture, settling [s]
+    physics_s: float  # wall time in MuJoCo [s]
+    ik_s: float  # wall time in the IK [s]
+    kinematic: bool  # the IK on its own model, no physics
+    foot_error_max: float | None  # kinematic mode: feet against their targets [m]
+
+
+def _sql_type(hint) -> str:
+    args = typing.get_args(hint)
+    if isinstance(hint, types.UnionType) or typing.get_origin(hint) is typing.Union:
+        hint = next(a for a in args if a is not type(None))
+    origin = typing.get_origin(hint) or hint
+    return _SQL.get(origin, "TEXT")  # tuples and lists are stored as JSON text
+
+
+def columns(cls) -> dict[str, str]:
+    """SQLite column types of a dataclass's scalar fields, in field order."""
+    hints = typing.get_type_hints(cls)
+    return {f.name: _sql_type(hints[f.name]) for f in dataclasses.fields(cls)
+            if not dataclasses.is_dataclass(hints[f.name])}
+
+
+def scenario_fields(config: EpisodeConfig) -> dict:
+    """The scalar fields of an episode's configuration (its profile by name)."""
+    out = {name: getattr(config, name) for name in columns(EpisodeConfig)}
+    out["profile"] = config.profile_name
+    return out
+
+
+SCENARIO_COLUMNS = {**columns(EpisodeConfig), "profile": "TEXT"}
+RUN_COLUMNS = {"wall_s": "REAL", "version": "TEXT"}
+
+
+@dataclass(frozen=True)
+class EpisodeSummary:
+    """An episode's scenario, its verdicts and its cost."""
+
+    config: EpisodeConfig
+    reduced: ReducedVerdict
+    body: BodyVerdict | None
+    wall_s: float  # the whole episode, building the body included [s]
+    version: str
+
+    def to_dict(self) -> dict:
+        """One flat JSON-ready mapping: scenario, reduced verdict, body verdict, cost. Floats
+        that are not finite become None (JSON has no infinity)."""
+        out = {**scenario_fields(self.config), **dataclasses.asdict(self.reduced)}
+        if self.body is not None:
+            out.update(dataclasses.asdict(self.body))
+        out.update(wall_s=self.wall_s, version=self.version)
+        return {k: _json_value(v) for k, v in out.items()}
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), allow_nan=False)
+
+    @staticmethod
+    def columns(body: bool) -> dict[str, str]:
+        """The store's columns of a summary, with or without the body's verdict."""
+        body_columns = columns(BodyVerdict) if body else {}
+        return {**SCENARIO_COLUMNS, **columns(ReducedVerdict), **body_columns, **RUN_COLUMNS}
+
+
+def _json_value(v):
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    if isinstance(v, tuple):
+        return list(v)
+    return v

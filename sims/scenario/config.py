@@ -1,0 +1,107 @@
+"""An episode's scenario: planning period, crowd, perception errors, duration, robot profile.
+
+The robot starts at rest at the origin, feet side by side, asked to walk along +x at the
+reference velocity, through ``Z`` people that ignore it. It re-plans every ``M`` samples
+(shifted by ``phase``) with the passive-safety navigator, for ``duration`` seconds (a whole
+number of samples) or until the first collision.
+
+One seed draws everything random in an episode, through two independent generators spawned
+from it: one for the crowd (the same for every M, phase and uncertainty of a seed, so that
+planning periods are compared on the same people) and one for the perception errors.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+# Importing the models registers the humanoids' profiles ("talos") with the planner.
+import crowdwalk.models.profile  # noqa: F401
+from crowdwalk import planner
+from crowdwalk.planner import MpcSettings, RobotProfile
+from crowdwalk.planner.params import require
+from crowdwalk.sims.scenario.crowd import Crowd, CrowdSettings, make_crowd
+
+
+@dataclass(frozen=True)
+class EpisodeConfig:
+    """One episode's scenario. Field names are those of the command line and the summary.
+
+    ``profile`` is a registered profile's name (``crowdwalk.planner.PROFILES``) or a
+    ``RobotProfile`` of your own.
+    """
+
+    M: int = 4
+    Z: int = 16
+    seed: int = 0
+    pos_unc: float = 0.0
+    vel_unc: float = 0.0
+    duration: float = 20.0
+    phase: int = 0
+    profile: str | RobotProfile = "paper"
+    #: Ask the robot to stop (reference 0, final double support) from this time on [s].
+    stop_at: float | None = None
+    settings: MpcSettings = field(default_factory=MpcSettings)
+    crowd: CrowdSettings = field(default_factory=CrowdSettings)
+
+    def __post_init__(self) -> None:
+        n = self.settings.horizon
+        steps = self.settings.step_samples
+        dt = self.settings.sample_s
+        require(isinstance(self.M, int) and 1 <= self.M <= n, "M", f"an integer in [1, {n}]",
+                self.M)
+        require(isinstance(self.Z, int) and self.Z >= 0, "Z", "an integer >= 0", self.Z)
+        require(isinstance(self.seed, int) and self.seed >= 0, "seed", "an integer >= 0",
+                self.seed)
+        require(math.isfinite(self.pos_unc) and self.pos_unc >= 0, "pos-unc",
+                "a finite number >= 0 [m]", self.pos_unc)
+        require(math.isfinite(self.vel_unc) and self.vel_unc >= 0, "vel-unc",
+                "a finite number >= 0 [m/s]", self.vel_unc)
+        require(math.isfinite(self.duration) and self.duration >= dt, "duration",
+                f"a finite number of seconds >= one sample ({dt} s)", self.duration)
+        samples = self.duration / dt
+        require(abs(samples - round(samples)) < 1e-9, "duration",
+                f"a whole number of {dt} s samples", self.duration)
+        require(isinstance(self.phase, int) and 0 <= self.phase < steps, "phase",
+                f"an integer in [0, {steps - 1}]", self.phase)
+        require(self.stop_at is None or (math.isfinite(self.stop_at) and self.stop_at >= 0),
+                "stop-at", "a finite number >= 0 [s]", self.stop_at)
+        if not isinstance(self.profile, RobotProfile):
+            planner.profile(self.profile)  # raises for an unknown profile
+
+    @property
+    def robot(self) -> RobotProfile:
+        """The robot profile this episode plans for."""
+        if isinstance(self.profile, RobotProfile):
+            return self.profile
+        return planner.profile(self.profile)
+
+    @property
+    def profile_name(self) -> str:
+        return self.robot.name
+
+    @property
+    def samples(self) -> int:
+        """Samples in the episode."""
+        return round(self.duration / self.settings.sample_s)
+
+    def to_json(self) -> str:
+        """Every parameter, profile values included (the store's key hashes this text)."""
+        d = asdict(self)
+        d["profile"] = self.profile_name
+        d["robot"] = asdict(self.robot)
+        return json.dumps(d, sort_keys=True)
+
+
+def scenario_rngs(seed: int) -> tuple[np.random.Generator, np.random.Generator]:
+    """Independent generators for the crowd and for perception errors, from one seed."""
+    crowd_ss, perception_ss = np.random.SeedSequence(seed).spawn(2)
+    return np.random.default_rng(crowd_ss), np.random.default_rng(perception_ss)
+
+
+def scenario_crowd(config: EpisodeConfig) -> Crowd:
+    """The crowd of a scenario: the same for every M, phase and uncertainty of a seed."""
+    return make_crowd(config.Z, scenario_rngs(config.seed)[0], config.crowd)

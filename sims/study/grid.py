@@ -1,0 +1,57 @@
+"""Grids of episodes: every combination of planning periods, crowd sizes, uncertainties and
+phases over the crowds (seeds) 0..crowds-1, which every combination shares."""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from crowdwalk.sims.scenario.config import EpisodeConfig
+
+#: Grids by name.
+PRESETS: dict[str, dict] = {
+    "paper": {"M": [1, 4, 8], "Z": [8, 16, 32], "pos_unc": [0.0, 0.15, 0.30],
+              "vel_unc": [0.0, 0.05, 0.10], "phase": [0], "crowds": 100},
+    "smoke": {"M": [1, 8], "Z": [8, 32], "pos_unc": [0.0, 0.3], "vel_unc": [0.0],
+              "phase": [0], "crowds": 2},
+}
+
+
+@dataclass(frozen=True)
+class Grid:
+    M: Sequence[int]
+    Z: Sequence[int]
+    pos_unc: Sequence[float]
+    vel_unc: Sequence[float]
+    phase: Sequence[int]
+    crowds: int
+    duration: float = 20.0
+    profile: str = "paper"
+
+    def __post_init__(self) -> None:
+        if self.crowds < 1:
+            raise ValueError(f"crowds: expected an integer >= 1, received {self.crowds!r}")
+        for name in ("M", "Z", "pos_unc", "vel_unc", "phase"):
+            if not getattr(self, name):
+                raise ValueError(f"{name}: expected a non-empty list")
+        self.configs()  # every combination validated once, here
+
+    def configs(self) -> list[EpisodeConfig]:
+        """Every episode, seeds outermost so that early results span the grid."""
+        return [
+            EpisodeConfig(M=m, Z=z, seed=seed, pos_unc=p, vel_unc=v, phase=ph,
+                          duration=self.duration, profile=self.profile)
+            for seed, m, z, p, v, ph in itertools.product(
+                range(self.crowds), self.M, self.Z, self.pos_unc, self.vel_unc, self.phase)
+        ]
+
+
+def grid_from_preset(name: str, **overrides) -> Grid:
+    """The preset ``name`` with the ``overrides`` that are not None."""
+    try:
+        values = dict(PRESETS[name])
+    except KeyError:
+        raise ValueError(f"preset: expected one of {sorted(PRESETS)}, received {name!r}") from None
+    values.update({k: v for k, v in overrides.items() if v is not None})
+    return Grid(**values)

@@ -1,0 +1,111 @@
+"""The package's layout: no import circle, no import inside a function, no module past 400
+lines. Checked on the source with ``ast``, independently of how Python resolves imports."""
+
+from __future__ import annotations
+
+import ast
+from graphlib import CycleError, TopologicalSorter
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+FOLDERS = ("planner", "wbc", "models", "sims")
+#: Optional dependencies, imported where they are used so that the core runs without them.
+OPTIONAL = {"ray", "matplotlib"}
+MAX_LINES = 400
+
+
+def _modules() -> dict[str, Path]:
+    out = {"crowdwalk": ROOT / "__init__.py", "crowdwalk.__main__": ROOT / "__main__.py"}
+    for folder in FOLDERS:
+        for path in (ROOT / folder).rglob("*.py"):
+            parts = path.relative_to(ROOT).with_suffix("").parts
+            if parts[-1] == "__init__":
+                parts = parts[:-1]
+            out[".".join(("crowdwalk", *parts))] = path
+    return out
+
+
+MODULES = _modules()
+
+
+def _imported(node: ast.AST, module: str, is_package: bool) -> list[str]:
+    if isinstance(node, ast.Import):
+        return [a.name for a in node.names]
+    if isinstance(node, ast.ImportFrom):
+        if node.level:
+            base = module.split(".")
+            base = base[: len(base) - node.level + (1 if is_package else 0)]
+            head = ".".join(base + ([node.module] if node.module else []))
+        else:
+            head = node.module or ""
+        # ``from package import module`` imports the module.
+        return [f"{head}.{a.name}" if f"{head}.{a.name}" in MODULES else head
+                for a in node.names]
+    return []
+
+
+def _graph() -> dict[str, set[str]]:
+    graph = {}
+    for name, path in MODULES.items():
+        tree = ast.parse(path.read_text())
+        deps = set()
+        for node in tree.body:  # module level only
+            for target in _imported(node, name, path.name == "__init__.py"):
+                while target and target not in MODULES:
+                    target = target.rpartition(".")[0]
+                if target and target != name:
+                    deps.add(target)
+        graph[name] = deps
+    return graph
+
+
+def test_the_modules_are_found() -> None:
+    assert len(MODULES) > 60
+    assert {"crowdwalk.planner.mpc", "crowdwalk.sims.episode.loop",
+            "crowdwalk.sims.cli.main", "crowdwalk.wbc.tasks.base"} <= set(MODULES)
+
+
+def test_no_import_circle() -> None:
+    graph = _graph()
+    try:
+        order = list(TopologicalSorter(graph).static_order())
+    except CycleError as e:
+        pytest.fail(f"import circle: {' -> '.join(e.args[1])}")
+    assert set(order) == set(MODULES)
+
+
+def test_a_circle_is_found() -> None:
+    """The check itself: a graph with a circle is refused."""
+    graph = {**_graph(), "crowdwalk.planner.mpc": {"crowdwalk.sims.episode.loop"}}
+    with pytest.raises(CycleError):
+        list(TopologicalSorter(graph).static_order())
+
+
+def test_the_planner_knows_no_robot() -> None:
+    graph = _graph()
+    for name, deps in graph.items():
+        if name.startswith("crowdwalk.planner"):
+            assert all(d.startswith(("crowdwalk.planner", "crowdwalk")) and
+                       not d.startswith(("crowdwalk.models", "crowdwalk.wbc", "crowdwalk.sims"))
+                       for d in deps), (name, deps)
+
+
+def test_no_import_inside_a_function() -> None:
+    found = []
+    for name, path in MODULES.items():
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                for inner in ast.walk(node):
+                    if isinstance(inner, (ast.Import, ast.ImportFrom)):
+                        roots = {n.split(".")[0] for n in _imported(inner, name, False)}
+                        if not roots <= OPTIONAL:
+                            found.append(f"{name}:{inner.lineno}")
+    assert found == []
+
+
+def test_no_module_past_400_lines() -> None:
+    long = {name: n for name, path in MODULES.items()
+            if (n := len(path.read_text().splitlines())) > MAX_LINES}
+    assert long == {}

@@ -2,8 +2,8 @@
 
 A collision is the true CoM-to-person distance below sigma0. Within every sample the CoM is
 evaluated with the exact LIPM solution at ``SUBSTEPS = 10`` instants (every 10 ms) and people
-move linearly; a detection is refined by bisection to 0.1 us. Between two check instants the
-relative motion (< 1.2 m/s) covers at most 12 mm, a chord that dips at most
+move linearly; a detection is refined by 20 bisections (to about 10 ns). Between two check
+instants the relative motion (< 1.2 m/s) covers at most 12 mm, a chord that dips at most
 (12 mm)^2 / (8 sigma0) = 0.02 mm inside the circle, far below the planner's 1 cm margin.
 
 A collision is "at rest" when the robot is in the terminal captured state: capture point on

@@ -34,7 +34,7 @@ class RobotDescription:
     left_leg_joints: tuple[str, str, str]
     #: Joint-name prefixes per actuator group, and position-servo gains [N m / rad].
     actuator_groups: tuple[tuple[str, tuple[str, ...], float], ...]
-    #: Robot's walking CoM height above the soles [m] (see ``models.profile``).
+    #: Robot's walking CoM height above the soles [m] (see ``crowdwalk.models.profile``).
     walking_com_height_m: float
 
 

@@ -13,10 +13,11 @@ What the builder does to the URDF, and why:
 - Contacts: the robot collides with the floor and with pedestrians, never with itself;
   pedestrians touch only the robot (contype/conaffinity bits below).
 - Position servos on every actuated joint: kp from the description's groups (3e4 on legs and
-  torso, 500 on arms; the issue's 1e4 walked with one DCM gain of the four tried, 3e4 with
-  all four), ``dampratio`` 1; joint damping 1, frictionloss 1, armature 0.1
-  (legs, torso) or 0.01; time step 1 ms, implicitfast integrator. These hold the 90 kg
-  Talos in its walking posture; menagerie's kp 1000 on the legs does not (issue 7).
+  torso, 500 on arms, 100 on the head, 50 on the grippers), ``dampratio`` 1; joint damping
+  1, frictionloss 1, armature 0.1 (legs, torso) or 0.01; time step 1 ms, implicitfast
+  integrator. These hold the 90 kg Talos in its walking posture, which a leg kp of 1000
+  (MuJoCo Menagerie's Talos) does not; a leg kp of 3e4 walks with each of four DCM feedback
+  gains, 1e4 with only one of them.
 """
 
 from __future__ import annotations

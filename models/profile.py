@@ -2,18 +2,19 @@
 
 - CoM height ``h``: the description's walking height (0.87 m for Talos: knees at ~0.91 rad,
   bent without a deep crouch, as the 0.40 m steps of the study need), realised by
-  ``models.posture.walking_posture``.
-- Foot rectangle for the CoP: the sole boxes less a 4 cm margin along x and 3 cm along y on
-  each side (0.13 x 0.07 m), so that the stabiliser keeps some authority when the plan's
-  CoP sits on the rectangle's edge: the body's ZMP departs from the LIPM's CoP by the swing
-  leg's angular momentum (the measured ZMP swings from toe to heel, +9 to -12 cm, in every single
-  support of the straight walk), and the real footsteps land 1 to 4 cm off the plan's.
-  Measured in MuJoCo (issue 7, docs/results/validation.md): over 170 crowd episodes, stops
-  that ended in a fall before any contact, or after a contact that found the body on one
-  sole: 21 with 2 cm / 1 cm margins, 12 with 3 cm / 2 cm, 5 with 4 cm / 3 cm, 3 with
-  5 cm / 4 cm; collision-free plans 29, 29, 28 and 23 (none fell). 4 cm / 3 cm keeps the
-  planner's evasion; 5 cm / 4 cm loses it (the 20 crowds of the issue then all collide).
-  The falls come at the end of stops planned with the CoP held on an edge.
+  ``crowdwalk.models.posture.walking_posture``.
+- Foot rectangle for the CoP: the sole boxes less a margin of ``SOLE_MARGIN_M`` = 4 cm along
+  x and 3 cm along y on each side (0.13 x 0.07 m), so that the stabiliser keeps some
+  authority when the plan's CoP sits on the rectangle's edge: the body's ZMP departs from
+  the LIPM's CoP by the swing leg's angular momentum, which the pendulum ignores (in every
+  single support of the straight walk the measured ZMP runs from the toe edge of the stance
+  sole to its heel edge), and the real footsteps land 1 to 4 cm off the plan's. Narrower
+  margins let more of the body's stops fall, at the end of stops planned with the CoP held
+  on an edge; wider ones cost the planner its evasion (fewer crowds crossed without a
+  collision). The comparison of 2/1, 3/2, 4/3 and 5/4 cm margins that backs 4 cm / 3 cm is
+  in docs/results/validation.md.
+- Terminal CoP box ``TERMINAL_COP_HALF_M``: +-2 cm about the last support's centre, where
+  every plan ends captured (a real body cannot stand on the very edge of its sole).
 - Leg stride (CoM reach, constraint (6)): along x, the horizontal hip-to-ankle distance that
   keeps the leg at 97 % of its length at the walking hip height,
   ``sqrt((0.97 L)^2 - (z_hip - z_ankle)^2)``; along y, the hip's lateral offset plus half of it.
@@ -21,8 +22,8 @@
 - Step region: forward up to twice the stride (the box (6) allows; 0.40 m steps need it);
   backward and sideways only up to one stride and half a stride beyond the standing width:
   walking backwards with 0.5 m steps, which the "paper" box permits, makes Talos fall in
-  MuJoCo (measured: a Z = 16 crowd episode in which the plan retreated at 0.5 m/s with
-  0.48 m backward steps fell after 16 s).
+  MuJoCo (a Z = 16 crowd episode whose plan retreats at 0.5 m/s with 0.48 m backward steps
+  falls after 16 s).
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ Time is cut into *blocks*, one per support. A walking block lasts one step cycle
 (linearly, since its velocity is constant over a sample) from the previous foot to this one,
 then 7 samples of single support on it while the other foot swings. The CoP at the *end* of
 every sample of a block lies in that block's rectangle, so no separate double-support polygon
-is needed (PROTOCOL section 3). Two blocks use the rectangle that spans both feet side by
+is needed (docs/method.md, section 2). Two blocks use the rectangle that spans both feet side by
 side: the initial double support before the first step and the final one after a stop.
 
 A horizon of ``n`` samples is the current block's remainder followed by as many blocks as fit;

@@ -1,4 +1,4 @@
-"""Linear inverted pendulum with a piecewise-constant CoP velocity (PROTOCOL section 2).
+"""Linear inverted pendulum with a piecewise-constant CoP velocity (docs/method.md, section 1).
 
 One copy per horizontal axis. State ``x = (c, c', c'')`` [m, m/s, m/s^2], input the CoP
 velocity ``p'`` [m/s] held over a sample of ``T`` seconds, CoP ``p = c - c''/w^2``.

@@ -1,4 +1,4 @@
-"""Planning period M and the passive-safety fallback (PROTOCOL section 8).
+"""Planning period M and the passive-safety fallback (docs/method.md, section 5).
 
 At every re-planning instant (every ``M`` samples, shifted by ``phase``) the navigator tries a
 plan over the full horizon N; if that QP is infeasible, plans of N-1, ..., N-M samples, each

@@ -1,8 +1,8 @@
 """Parameters of the walking MPC, as frozen dataclasses validated once, at construction.
 
 Units are in the field names: ``_m`` metres, ``_s`` seconds, ``_mps`` metres per second.
-The "paper" profile is the HRP-2-sized robot of Ciocca, Wieber and Fraichard (IROS 2019),
-table of PROTOCOL section 11.
+The "paper" profile is the HRP-2-sized robot of Ciocca, Wieber and Fraichard (IROS 2019);
+all values are in the parameter table at the end of docs/method.md.
 """
 
 from __future__ import annotations
@@ -44,9 +44,9 @@ class StepRegion:
     The default box is the one that the CoM reach (6) allows: the CoM must be within
     ``leg_stride_m[0] = 0.24 m`` of both feet around the transfer, so two consecutive
     footsteps can be at most 0.48 m apart along x, forwards or backwards. Backward steps
-    decide how well the robot can back away from people walking at it (PROTOCOL section 4:
-    0.48 m against 0.10 m changes collision rates several-fold), so every result states the
-    region it was computed with.
+    decide how well the robot can back away from people walking at it (0.48 m against
+    0.10 m changes collision rates several-fold; docs/method.md, section 4), so every result
+    states the region it was computed with.
     """
 
     forward_m: float = 0.48
@@ -62,7 +62,7 @@ class StepRegion:
 
 @dataclass(frozen=True)
 class RobotProfile:
-    """Geometry of the reduced model (PROTOCOL section 11)."""
+    """Geometry of the reduced model (the parameter table of docs/method.md)."""
 
     name: str = "paper"
     com_height_m: float = 0.80
@@ -117,9 +117,9 @@ class RobotProfile:
 class MpcWeights:
     """Weights of ``J = a/2 sum ||c'_k - c'_r||^2 + b/2 sum ||p'_k||^2 + g/2 sum ||p_k - s_k||^2``.
 
-    Starting point from humoto's walking MPC (a = 1, b = 0.1, g = 300), with b lowered to
-    1e-3: with b = 0.1 the terminal capture constraint makes the robot walk at ~0.28 m/s
-    instead of the 0.5 m/s reference (PROTOCOL section 5).
+    a = 1 and g = 300 as in humoto's walking MPC; b = 1e-3 rather than humoto's 0.1: with
+    b = 0.1 the terminal capture constraint makes the robot walk at ~0.28 m/s instead of the
+    0.5 m/s reference (docs/method.md, section 3).
     """
 
     velocity: float = 1.0
@@ -134,7 +134,8 @@ class MpcWeights:
 
 @dataclass(frozen=True)
 class MpcSettings:
-    """Timing, horizon and solver settings of the MPC (PROTOCOL sections 3, 6, 8)."""
+    """Timing, horizon, safety distance and solver settings of the MPC (docs/method.md,
+    sections 1, 2, 4 and 6)."""
 
     sample_s: float = 0.1
     single_support_s: float = 0.7

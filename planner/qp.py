@@ -8,7 +8,7 @@ Every problem has the form::
 
 Both backends bound their iterations and report an infeasible problem as
 ``QpStatus.INFEASIBLE`` rather than raising: the passive-safety scheme asks about infeasible
-problems routinely (PROTOCOL section 8).
+problems routinely (docs/method.md, section 5).
 """
 
 from __future__ import annotations
@@ -154,9 +154,9 @@ class DaqpBackend(QpBackend):
 class ProxsuiteBackend(QpBackend):
     """proxsuite's dense ProxQP, warm-started from the previous solution of the same shape.
 
-    Its default iteration limits let it spend seconds on one infeasible problem (PROTOCOL
-    section 8: 16.7 s), so both the outer and the inner limits are bounded here. Within those
-    bounds it proves about two thirds of the project's infeasible QPs infeasible; the others
+    Its default iteration limits let it spend seconds on one infeasible problem (16.7 s on
+    one re-plan of this MPC), so both the outer and the inner limits are bounded here. Within
+    those bounds it proves about two thirds of the project's infeasible QPs infeasible; the others
     end at the iteration limit with a primal residual of about a metre. A run that stops at
     the limit with a primal residual above ``infeasible_residual`` (1 mm: no plan meets the
     constraints to a millimetre) is reported infeasible too; below it, ``MAX_ITER``.

@@ -11,9 +11,9 @@ and ``o*`` is:
   ``max_rest_offset_m`` from the plan's captured CoM. The reduced model's captured state
   balances on an edge of one foot, which a real body cannot hold for long; the bound keeps
   the body near the captured state from which a plan walks on once the people have passed
-  (whose first single support starts at once on that foot). Measured on 250 crowd
-  episodes: unbounded (the full move, up to 10.5 cm), one untouched stop fell walking
-  again; 4 cm and 6 cm, none;
+  (whose first single support starts at once on that foot). Over the 250 extra crowd
+  episodes of docs/results/validation.md, the full move (up to 10.5 cm) lets one untouched
+  stop fall when its plan walks on again; bounds of 4 cm and 6 cm, none;
 - the plan stopping on one support (it places no next footstep, or it is over and the other
   foot is still in the air): the shift that brings the plan's DCM ``xi = c + c' / omega``
   into the CoP rectangle of the *real* stance sole, measured while that sole is down (zero

@@ -28,9 +28,10 @@ from crowdwalk.wbc.ik import DifferentialIk, IkError, IkSettings
 from crowdwalk.wbc.swing import SwingTrajectory
 
 #: Duration of the swing that sets the free foot down beside the stance foot when the plan
-#: ends captured on one support [s] (the nominal single support lasts 0.7 s). Measured on
-#: 250 full-body crowd episodes: with the nominal end, 4 of the 5 stops that disagreed with
-#: the reduced model were touched by a pedestrian while that foot was still in the air.
+#: ends captured on one support [s] (the nominal single support lasts 0.7 s). A stopped
+#: robot then stands on both feet before the people reach it: over the 250 extra crowd
+#: episodes of docs/results/validation.md, a set-down at the nominal end leaves 4 stops
+#: that a pedestrian touches on one sole; 0.4 s and 0.5 s leave none.
 SET_DOWN_S = 0.4
 
 

@@ -3,9 +3,10 @@ person k and sample j = 1..n.
 
 ``z_kj (K, n, 2)`` is the person's predicted position [m], ``n_kj`` the unit vector from it to
 the CoM of the linearisation point ``c_lin (n, 2)``, and ``sigma_j`` [m] the safety distance of
-that sample (PROTOCOL section 4). The half-plane lies outside the disc of radius ``sigma_j``
-around ``z_kj``, so any ``c_j`` that satisfies it is at least ``sigma_j`` away: each
-linearisation is conservative, which keeps every Newton iterate safe (section 6).
+that sample (docs/method.md, section 6). The half-plane lies outside the disc of radius
+``sigma_j`` around ``z_kj``, so any ``c_j`` that satisfies it is at least ``sigma_j`` away:
+each linearisation is conservative, which keeps every Newton iterate safe (docs/method.md,
+section 4).
 
 Unlike the other constraints its matrix changes with every linearisation, so it is built per
 QP, vectorised over people and samples.

@@ -1,4 +1,4 @@
-"""The crowd of PROTOCOL section 9: people walking straight at constant velocity.
+"""The crowd of docs/method.md, section 7: people walking straight at constant velocity.
 
 People ignore the robot and each other. Initial positions are uniform over a box of
 ``area_m = (10, 8)`` m in front of the robot, starting ``offset_x_m`` = R_max = 4 m ahead

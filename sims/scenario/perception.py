@@ -1,4 +1,4 @@
-"""What the robot perceives of the crowd (PROTOCOL section 7).
+"""What the robot perceives of the crowd (docs/method.md, section 6).
 
 Only people strictly within ``range_m`` (R_max = 4 m) of the CoM are perceived, with no
 occlusion. Their perceived position and velocity differ from the true ones by errors drawn

@@ -6,9 +6,10 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pinocchio as pin
 import pytest
+import rerun as rr
 from rerun.chunk import RrdReader
 
-from crowdwalk.planner import profile
+from crowdwalk.planner import MpcSettings, profile
 from crowdwalk.sims.body.kinematic import KinematicEpisodeBody
 from crowdwalk.sims.body.physics import PhysicsBody
 from crowdwalk.sims.episode.loop import run_episode
@@ -24,7 +25,8 @@ REDUCED_ENTITIES = {
     "/world/footsteps/executed", "/world/footsteps/planned", "/world/plan/com",
     "/world/plan/cop", "/world/crowd/true", "/world/crowd/perceived",
     "/world/crowd/uncertainty", "/world/crowd/constraints", "/plots/distance/nearest",
-    "/plots/speed/com", "/plots/replan/ms", "/plots/replan/newton",
+    "/plots/distance/sigma0", "/plots/speed/com", "/plots/replan_ms/wall",
+    "/plots/newton/iterations",
 }
 
 
@@ -38,6 +40,19 @@ def _read(path) -> dict[str, list]:
 def _column(batches, name) -> list:
     return [v for rb in batches if name in rb.schema.names
             for v in rb.column(name).to_pylist()]
+
+
+def _blueprint_views(path) -> dict[str, str]:
+    """The recording's blueprint: each view's origin and name."""
+    reader = RrdReader(str(path))
+    views: dict[str, dict] = {}
+    for chunk in reader.stream(store=reader.blueprints()[0]).to_chunks():
+        rb = chunk.to_record_batch()
+        for key, column in (("origin", "ViewBlueprint:space_origin"),
+                            ("name", "ViewBlueprint:display_name")):
+            if column in rb.schema.names:
+                views.setdefault(chunk.entity_path, {})[key] = rb.column(column).to_pylist()[0][0]
+    return {v["origin"]: v.get("name") for v in views.values() if "origin" in v}
 
 
 def _record(tmp_path, config, crowd=None, body=None):
@@ -62,6 +77,58 @@ def test_reduced_recording(tmp_path, collides) -> None:
     texts = [t for row in _column(chunks.get("/events", []), "TextLog:text") for t in row]
     assert any("collision" in t for t in texts) is collides
     assert path.stat().st_size < 5e6
+
+
+def test_recording_frame_threshold_plots_and_labels(tmp_path) -> None:
+    config = EpisodeConfig(M=4, Z=16, seed=2, duration=6.0)
+    result, chunks, path = _record(tmp_path, config)
+    # World declared right-handed Z-up, once (static: no time column).
+    world = chunks["/world"]
+    z_up = [d.value for d in rr.components.ViewCoordinates.RIGHT_HAND_Z_UP.coordinates]
+    assert _column(world, "ViewCoordinates:xyz") == [[z_up]]
+    assert all("time" not in rb.schema.names for rb in world)
+    # sigma0 on the distance plot, at every sample, named with its value.
+    n = len(result.trace["t"])
+    sigma0 = chunks["/plots/distance/sigma0"]
+    assert _column(sigma0, "Scalars:scalars") == [[1.0]] * n
+    assert _column(sigma0, "SeriesLines:names") == [["sigma0 = 1 m"]]
+    # Re-plan time and Newton iterations: two entities, two views, nothing left under the
+    # shared root they had.
+    assert not any(e.startswith("/plots/replan/") for e in chunks)
+    replans = len(result.replans)
+    assert len(_column(chunks["/plots/replan_ms/wall"], "Scalars:scalars")) == replans
+    newton = _column(chunks["/plots/newton/iterations"], "Scalars:scalars")
+    assert newton == [[float(r.newton_iterations)] for r in result.replans]
+    views = _blueprint_views(path)
+    assert views["plots/replan_ms"] == "re-plan time [ms]"
+    assert views["plots/newton"] == "Newton iterations [-]"
+    assert "plots/replan" not in views
+    # People labelled by their index in the crowd, shown.
+    crowd = chunks["/world/crowd/true"]
+    assert _column(crowd, "Capsules3D:labels") == [[str(i) for i in range(config.Z)]]
+    assert _column(crowd, "Capsules3D:show_labels") == [[True]]
+    # Each perceived person's label is the index of the true person it is (no perception
+    # error here, so the perceived position is the true one).
+    people = result.trace["people"]
+    checked = 0
+    for rb in chunks["/world/crowd/perceived"]:
+        rows = zip(rb.column("sample").to_pylist(), rb.column("Points3D:positions").to_pylist(),
+                   rb.column("Points3D:labels").to_pylist(), strict=True)
+        for k, positions, labels in rows:
+            assert len(labels) == len(positions) == result.trace["perceived"][k].sum()
+            for xyz, label in zip(positions, labels, strict=True):
+                np.testing.assert_allclose(xyz[:2], people[k, int(label)], atol=1e-5)
+                checked += 1
+    assert checked > 0
+
+
+def test_sigma0_series_is_the_episode_threshold(tmp_path) -> None:
+    config = EpisodeConfig(M=4, Z=4, seed=1, duration=2.0,
+                           settings=MpcSettings(min_distance_m=0.8))
+    result, chunks, _ = _record(tmp_path, config)
+    sigma0 = chunks["/plots/distance/sigma0"]
+    assert _column(sigma0, "Scalars:scalars") == [[pytest.approx(0.8)]] * len(result.trace["t"])
+    assert _column(sigma0, "SeriesLines:names") == [["sigma0 = 0.8 m"]]
 
 
 @pytest.mark.fullbody

@@ -5,21 +5,26 @@ decided, as small arrays; at the end ``write`` sends everything column-wise
 (``send_columns``), so recording costs a few milliseconds per episode plus the file, not a
 ``log`` call per item per sample. Timelines: ``time`` (simulation time [s]) and ``sample``.
 
-Entities (the floor plane is z = 0, the reduced model drawn at z = 0 too):
+Entities (the floor plane is z = 0, the reduced model drawn at z = 0 too; ``world`` is
+declared right-handed Z-up, the frame of the planner and of the URDF):
 
 - ``world/robot/{com,cop,capture_point}``: reduced-model points, every sample;
   ``world/robot/fov``: the perception circle; ``world/footsteps/executed``: the support
   rectangle (left blue, right red, both grey), every sample.
 - ``world/plan/{com,cop}``: the plan of each re-plan over its horizon (line strips);
   ``world/footsteps/planned``: its footsteps.
-- ``world/crowd/true``: each pedestrian as a capsule, every sample; ``world/crowd/perceived``
+- ``world/crowd/true``: each pedestrian as a capsule labelled by its index in the crowd, every
+  sample; ``world/crowd/perceived`` (labelled by the same indices)
   and ``world/crowd/uncertainty`` (flat discs of radius sigma(t) along the predicted paths),
   ``world/crowd/constraints``: the boundary of each active linearised constraint (a 1 m
   segment), at each re-plan.
 - ``world/events`` (markers) and ``events`` (text log): collisions, pedestrian contacts,
   infeasible re-plans (fallbacks), falls.
-- ``plots/...``: distance to the nearest person, CoM speed, re-plan time, Newton iterations;
-  full body: CoM tracking error, measured ZMP against the planned CoP.
+- ``plots/distance/{nearest,sigma0}``: distance to the nearest person and the separation
+  threshold sigma0 (the episode's ``min_distance_m``); ``plots/speed/com``: CoM speed;
+  ``plots/replan_ms/wall``: re-plan wall time [ms]; ``plots/newton/iterations``: Newton
+  iterations of each re-plan (two plots: their scales differ); full body
+  (``plots/body/...``): CoM tracking error, measured ZMP against the planned CoP.
 - ``world/humanoid/...`` (full body): the URDF's visual meshes, stored once, moved by one
   transform per mesh at the body's frame rate (50 Hz) from the measured configuration.
 """
@@ -54,8 +59,8 @@ class _Replan:
     plan_cop: np.ndarray | None = None
     footsteps: np.ndarray | None = None
     sides: np.ndarray | None = None
-    predicted: np.ndarray | None = None  # (K, n, 2)
-    sigma: np.ndarray | None = None  # (n,)
+    predicted: np.ndarray | None = None  # (perceived people, horizon, 2)
+    sigma: np.ndarray | None = None  # (horizon,)
     segments: list = field(default_factory=list)
 
 
@@ -102,7 +107,9 @@ def write(path: str | os.PathLike, result: EpisodeResult, recorder: EpisodeRecor
         rec = rr.RecordingStream("crowdwalk", recording_id=str(Path(path).stem))
         rec.save(str(tmp))
         rec.send_blueprint(_blueprint())
-        _write_reduced(rec, result, recorder, sample_s, perception_range_m)
+        rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        _write_reduced(rec, result, recorder, sample_s, perception_range_m,
+                       result.summary.config.settings.min_distance_m)
         if result.body is not None:
             _write_body(rec, result, result.body)
         rec.flush()
@@ -116,7 +123,8 @@ def _blueprint():
             rrb.Vertical(
                 rrb.TimeSeriesView(origin="plots/distance", name="nearest person [m]"),
                 rrb.TimeSeriesView(origin="plots/speed", name="CoM speed [m/s]"),
-                rrb.TimeSeriesView(origin="plots/replan", name="re-plans"),
+                rrb.TimeSeriesView(origin="plots/replan_ms", name="re-plan time [ms]"),
+                rrb.TimeSeriesView(origin="plots/newton", name="Newton iterations [-]"),
                 rrb.TimeSeriesView(origin="plots/body", name="full body"),
                 rrb.TextLogView(origin="events", name="events"),
             ),
@@ -126,7 +134,14 @@ def _blueprint():
     )
 
 
-def _write_reduced(rec, result, recorder: EpisodeRecorder, dt: float, fov_m: float) -> None:
+def _series(rec, entity: str, times, values, name: str, colour) -> None:
+    """A time series with its legend name and colour (styling static, values over time)."""
+    rec.log(entity, rr.SeriesLines(colors=[colour], names=[name]), static=True)
+    rec.send_columns(entity, indexes=times, columns=rr.Scalars.columns(scalars=values))
+
+
+def _write_reduced(rec, result, recorder: EpisodeRecorder, dt: float, fov_m: float,
+                   sigma0_m: float) -> None:
     tr = result.trace
     n = len(tr["t"])
     times = [rr.TimeColumn("time", duration=tr["t"]),
@@ -151,25 +166,31 @@ def _write_reduced(rec, result, recorder: EpisodeRecorder, dt: float, fov_m: flo
             translations=_z0(tr["people"].reshape(-1, 2), 0.25), lengths=np.full(n * z, 1.25),
             radii=np.full(n * z, 0.25), colors=np.tile((230, 130, 50), (n * z, 1))).partition(
             np.full(n, z)))
+        # The labels are the same at every sample: stored once, matched by instance index.
+        rec.log("world/crowd/true", rr.Capsules3D.from_fields(
+            labels=[str(i) for i in range(z)], show_labels=True), static=True)
         dist = np.linalg.norm(tr["people"] - tr["com"][:, None, :], axis=2).min(axis=1)
-        rec.send_columns("plots/distance/nearest", indexes=times,
-                         columns=rr.Scalars.columns(scalars=dist))
+        _series(rec, "plots/distance/nearest", times, dist, "nearest person", (30, 30, 30))
+        _series(rec, "plots/distance/sigma0", times, np.full(n, sigma0_m),
+                f"sigma0 = {sigma0_m:g} m", (220, 40, 40))
     speed = np.linalg.norm(tr["com_vel"], axis=1)
-    rec.send_columns("plots/speed/com", indexes=times, columns=rr.Scalars.columns(scalars=speed))
-    _write_replans(rec, recorder, dt)
+    _series(rec, "plots/speed/com", times, speed, "CoM speed", (30, 30, 30))
+    _write_replans(rec, recorder, dt, tr["perceived"])
     _write_events(rec, result, dt)
 
 
-def _write_replans(rec, recorder: EpisodeRecorder, dt: float) -> None:
+def _write_replans(rec, recorder: EpisodeRecorder, dt: float, visible: np.ndarray) -> None:
+    """The re-plans' plots, plans and perceived crowd; ``visible (n, Z)`` is the trace's mask
+    of the people within perception range at each sample."""
     reps = recorder.replans
     if not reps:
         return
     k = np.array([r.k for r in reps])
     times = [rr.TimeColumn("time", duration=k * dt), rr.TimeColumn("sample", sequence=k)]
-    rec.send_columns("plots/replan/ms", indexes=times,
-                     columns=rr.Scalars.columns(scalars=[r.wall_ms for r in reps]))
-    rec.send_columns("plots/replan/newton", indexes=times,
-                     columns=rr.Scalars.columns(scalars=[r.newton for r in reps]))
+    _series(rec, "plots/replan_ms/wall", times, [r.wall_ms for r in reps], "re-plan [ms]",
+            (40, 110, 200))
+    _series(rec, "plots/newton/iterations", times, [r.newton for r in reps],
+            "Newton iterations", (120, 60, 170))
     ok = [r for r in reps if r.plan_com is not None]
     if ok:
         k_ok = np.array([r.k for r in ok])
@@ -191,8 +212,10 @@ def _write_replans(rec, recorder: EpisodeRecorder, dt: float) -> None:
         k_s = np.array([r.k for r in seen])
         t_s = [rr.TimeColumn("time", duration=k_s * dt), rr.TimeColumn("sample", sequence=k_s)]
         perceived = [2 * r.predicted[:, 0] - r.predicted[:, 1] for r in seen]  # at t, linearly
+        labels = [_perceived_labels(visible[r.k], len(r.predicted)) for r in seen]
         rec.send_columns("world/crowd/perceived", indexes=t_s, columns=rr.Points3D.columns(
-            positions=_z0(np.concatenate(perceived), 0.01)).partition([len(p) for p in perceived]))
+            positions=_z0(np.concatenate(perceived), 0.01),
+            labels=[s for group in labels for s in group]).partition([len(p) for p in perceived]))
         centres, sizes = [], []
         for r in seen:
             c = r.predicted[:, 3::4]  # every 4th horizon sample: 0.4, 0.8, 1.2, 1.6 s
@@ -207,6 +230,16 @@ def _write_replans(rec, recorder: EpisodeRecorder, dt: float) -> None:
         rec.send_columns("world/crowd/constraints", indexes=t_s, columns=rr.LineStrips3D.columns(
             strips=[s for group in segs for s in group],
         ).partition([len(g) for g in segs]))
+
+
+def _perceived_labels(visible: np.ndarray, count: int) -> list[str]:
+    """The crowd indices of the ``count`` people perceived at a sample: perception keeps the
+    people within range in crowd order, the set ``visible (Z,)`` marks. Unknown ("?") if the
+    two disagree, so that a recording is still written."""
+    index = np.flatnonzero(visible)
+    if len(index) != count:
+        return ["?"] * count
+    return [str(i) for i in index]
 
 
 def _write_events(rec, result, dt: float) -> None:

@@ -17,6 +17,8 @@ class BodyLog:
     # One value per IK tick.
     com_error: list = field(default_factory=list)
     zmp_margin: list = field(default_factory=list)
+    #: Single support: measured ZMP minus the plan's CoP, (2,) [m] per tick.
+    zmp_error: list = field(default_factory=list)
     last_zmp: np.ndarray | None = None
     # The first pedestrian contact.
     contact_time: float | None = None
@@ -27,6 +29,9 @@ class BodyLog:
     # The end of the walk.
     fall_time: float | None = None
     fall_reason: str | None = None
+    # Each landing of a sole that swung: position error [m] and |yaw| [rad] against the plan.
+    landing_error: list = field(default_factory=list)
+    landing_yaw: list = field(default_factory=list)
     # Extremes.
     stance_tilt: float = 0.0
     slip: float = 0.0

@@ -86,6 +86,10 @@ class PhysicsBody:
         self.ticks_per_sample = round(sample_s / s.ik.dt_s)
         self._contact_start: list[np.ndarray | None] = [None, None]
         self._soles_down = (True, True)  # after the last tick
+        self._zmp_now: np.ndarray | None = None  # the measured ZMP after the last tick
+        self._stance = BOTH  # the plan's stance side in the previous sample
+        self._flew = [False, False]  # each sole left the floor since its last landing
+        self._landing: tuple[int, tuple[float, float]] | None = None  # stance to measure
         self._plan_at_rest = False
         self.standing = StandingReference((profile.foot_length_m, profile.foot_width_m),
                                           s.standing_rate, s.capture_on_real_sole,
@@ -134,6 +138,11 @@ class PhysicsBody:
         dt, w = tr.dt_s, self.omega
         self._plan_at_rest = plan_at_rest
         plan_com, plan_vel = tr.plan_at_ticks(x, u, self.ticks_per_sample)
+        single = phase.side != BOTH
+        if single and phase.side != self._stance and self._flew[phase.side]:
+            self._landing = (phase.side, phase.centre_m)  # a foot that swung lands here
+        self._stance = phase.side
+        plan_cop = x[:, 0] - x[:, 2] / w**2  # the plan's CoP at t_s; it moves at u [m/s]
         plan_dcm = plan_com + plan_vel / w
         c_cmd = self._c_cmd  # (3,): the IK's CoM target; its height is the profile's
         for i in range(self.ticks_per_sample):
@@ -171,6 +180,13 @@ class PhysicsBody:
             verdict = self._check(t, c_ref, plan_at_rest)
             if verdict:
                 return verdict
+            down = self._soles_down
+            if (single and self._zmp_now is not None and down[phase.side]
+                    and not down[1 - phase.side]):
+                # Single support in the plan and on the floor: the ZMP is on the stance sole.
+                self.log.zmp_error.append(self._zmp_now - (plan_cop + (i + 1) * dt * u))
+            if self._landing is not None and self._soles_down[self._landing[0]]:
+                self._record_landing(*self._landing)
             self._ticks += 1
             if self._ticks % self._frame_every == 0:
                 self.log.frame_t.append(t)
@@ -222,6 +238,9 @@ class PhysicsBody:
         tilt = math.acos(min(1.0, max(-1.0, d.xmat[self.torso][8])))
         soles, foreign, zmp = self.ground.read(d)
         self._soles_down = soles
+        self._zmp_now = zmp
+        for k in (0, 1):
+            self._flew[k] = self._flew[k] or not soles[k]
         reason = None
         if base_z < s.fall_height_m:
             reason = f"base height {base_z:.2f} m below {s.fall_height_m} m"
@@ -266,6 +285,17 @@ class PhysicsBody:
                 log.within_sigma0 = (t, not (plan_at_rest and speed < 0.1), speed)
         return None
 
+    def _record_landing(self, side: int, planned_m: tuple[float, float]) -> None:
+        """The sole of ``side``, down at the start of its stance, against the plan's footstep
+        ``planned_m`` [m]: position error [m] and heading [rad] (the plan's feet point along
+        x)."""
+        b = self.sole_bodies[side]
+        pos, rot = self.d.xpos[b], self.d.xmat[b]
+        self.log.landing_error.append(math.hypot(pos[0] - planned_m[0], pos[1] - planned_m[1]))
+        self.log.landing_yaw.append(abs(math.atan2(rot[3], rot[0])))
+        self._flew[side] = False
+        self._landing = None
+
     def _record_sample(self) -> None:
         com, _ = self.com_state()
         log = self.log
@@ -282,6 +312,8 @@ class PhysicsBody:
         margins = np.array(log.zmp_margin) if log.zmp_margin else np.zeros(0)
         com_err = np.array(log.com_error) if log.com_error else np.zeros(1)
         near = log.within_sigma0
+        zmp_err = np.abs(np.array(log.zmp_error)) if log.zmp_error else None
+        landing = np.array(log.landing_error) if log.landing_error else None
         return BodyVerdict(
             fell=self.ended == "fell",
             fall_time=log.fall_time if self.ended else None,
@@ -298,6 +330,14 @@ class PhysicsBody:
             zmp_outside_ratio=float(np.mean(margins < 1e-3)) if len(margins) else 0.0,
             zmp_near_edge_ratio=float(np.mean(margins < 1e-2)) if len(margins) else 0.0,
             zmp_margin_min=float(margins.min()) if len(margins) else None,
+            zmp_tracking_rms_x_m=_rms(zmp_err, 0),
+            zmp_tracking_rms_y_m=_rms(zmp_err, 1),
+            zmp_tracking_max_x_m=None if zmp_err is None else float(zmp_err[:, 0].max()),
+            zmp_tracking_max_y_m=None if zmp_err is None else float(zmp_err[:, 1].max()),
+            landings=len(log.landing_error),
+            landing_error_median_m=None if landing is None else float(np.median(landing)),
+            landing_error_max_m=None if landing is None else float(landing.max()),
+            landing_yaw_max_rad=max(log.landing_yaw) if log.landing_yaw else None,
             stance_tilt_max=float(log.stance_tilt),
             foot_slip_max=float(log.slip),
             body_min_distance_m=(float(log.min_distance) if np.isfinite(log.min_distance)
@@ -328,3 +368,6 @@ class PhysicsBody:
                 "zmp_measured": pad(log.zmp, (2,)),
                 "q": pad(log.q, (self.m.nq,))}
 
+
+def _rms(errors: np.ndarray | None, axis: int) -> float | None:
+    return None if errors is None else float(np.sqrt(np.mean(errors[:, axis] ** 2)))

@@ -57,6 +57,18 @@ class BodyVerdict:
     zmp_outside_ratio: float | None  # ticks with the ZMP within 1 mm of the polygon's edge
     zmp_near_edge_ratio: float | None  # within 1 cm
     zmp_margin_min: float | None  # [m]
+    #: Single support, tick by tick: measured ZMP against the plan's CoP, RMS and largest
+    #: absolute error along x (sagittal) and y [m].
+    zmp_tracking_rms_x_m: float | None
+    zmp_tracking_rms_y_m: float | None
+    zmp_tracking_max_x_m: float | None
+    zmp_tracking_max_y_m: float | None
+    #: Soles that swung and landed: their centre against the plan's footstep [m], and their
+    #: heading against the plan's (along x) [rad].
+    landings: int
+    landing_error_median_m: float | None
+    landing_error_max_m: float | None
+    landing_yaw_max_rad: float | None
     stance_tilt_max: float  # [rad]
     foot_slip_max: float  # [m]
     body_min_distance_m: float | None  # measured CoM to the nearest person [m]

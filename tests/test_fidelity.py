@@ -1,0 +1,48 @@
+"""How closely the body realises the plan: ZMP tracking and landing errors of the verdict,
+checked against the per-sample trace."""
+
+import numpy as np
+import pytest
+
+from crowdwalk.planner.gait import BOTH
+from crowdwalk.sims import EpisodeConfig, full_body, run_episode
+
+pytestmark = pytest.mark.fullbody
+
+
+@pytest.fixture(scope="module")
+def walk():
+    config = EpisodeConfig(M=4, Z=0, profile="talos", duration=8.0)
+    return run_episode(config, body=full_body(config))
+
+
+def test_every_landing_of_a_swung_foot_is_measured(walk) -> None:
+    """One landing per single support on a foot that swung: the stances in the trace after
+    the first one (the right foot, which stood from the start)."""
+    side = walk.trace["support_side"]
+    single = side[side != BOTH]
+    stances = 1 + int(np.count_nonzero(single[1:] != single[:-1]))
+    # The last stance may start in the episode's last sample, before its foot is measured.
+    assert walk.summary.body.landings in (stances - 1, stances - 2)
+    assert walk.summary.body.landings >= 8
+
+
+def test_landing_errors_bound_the_soles_at_the_samples(walk) -> None:
+    b = walk.summary.body
+    assert 0 < b.landing_error_median_m <= b.landing_error_max_m < 0.05
+    assert 0 <= b.landing_yaw_max_rad < 0.1
+
+
+def test_zmp_tracking_against_the_samples(walk) -> None:
+    """The tick-by-tick RMS against the one of the samples inside single supports (the
+    measured ZMP after a sample's last tick and the plan's CoP at that instant)."""
+    tr, b = walk.trace, walk.summary.body
+    side = tr["support_side"]
+    inner = np.flatnonzero((side[1:-1] != BOTH) & (side[:-2] == side[1:-1])
+                           & (side[2:] == side[1:-1])) + 1
+    err = np.abs(tr["zmp_measured"][inner] - tr["cop"][inner])
+    assert len(inner) > 20
+    rms = np.sqrt(np.nanmean(err**2, axis=0))
+    assert b.zmp_tracking_rms_x_m == pytest.approx(rms[0], rel=0.3)
+    assert b.zmp_tracking_rms_y_m == pytest.approx(rms[1], abs=0.01)
+    assert b.zmp_tracking_rms_x_m <= b.zmp_tracking_max_x_m

@@ -1,5 +1,7 @@
 """Crowd navigation with passive safety, on the reduced model."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from conftest import check_plan, walk
@@ -7,12 +9,16 @@ from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
 from crowdwalk.planner import MpcSettings, WalkingMpc, profile
+from crowdwalk.planner.lipm import transition, transitions
 from crowdwalk.planner.mpc import Obstacles
+from crowdwalk.sims.episode.collision import BISECTIONS, SUBSTEPS
 from crowdwalk.sims.episode.loop import EpisodeObserver, run_episode
+from crowdwalk.sims.episode.results import BodyVerdict
 from crowdwalk.sims.scenario.config import EpisodeConfig, scenario_crowd
 from crowdwalk.sims.scenario.crowd import Crowd, make_crowd, wall
 
 SIGMA0 = 1.0
+GRID_S = 1e-3  # the fine grid of the independent distance check [s]
 
 
 def _distances(result) -> np.ndarray:
@@ -26,6 +32,144 @@ def _moving(result) -> np.ndarray:
     omega = profile(result.summary.to_dict()["profile"]).omega
     xi = tr["com"] + tr["com_vel"] / omega
     return np.linalg.norm(xi - tr["cop"], axis=1) > 1e-3
+
+
+class _FineGrid:
+    """The CoM and the people on a grid of ``GRID_S`` inside one sample of ``sample_s``:
+    the CoM by the exact LIPM transitions from the sample's state and input, the people
+    moving linearly."""
+
+    def __init__(self, omega: float, sample_s: float) -> None:
+        steps = round(sample_s / GRID_S)
+        self.tau = sample_s * np.arange(steps + 1) / steps  # both ends of the sample
+        self.a, self.b = transitions(omega, self.tau)  # (S, 3, 3), (S, 3)
+
+    def states(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """CoM position, velocity and acceleration ``(S, 3, 2)`` from ``x (2, 3)``, ``u (2,)``."""
+        return self.a @ x.T + self.b[:, :, None] * u[None, None, :]
+
+    def distances(self, x, u, people, velocities) -> np.ndarray:
+        """CoM-to-person distances ``(S, Z)``, people ``(Z, 2)`` at the sample's start."""
+        com = self.states(x, u)[:, 0]
+        rel = people[None] + self.tau[:, None, None] * velocities[None] - com[:, None, :]
+        return np.linalg.norm(rel, axis=2)
+
+
+class _InputRecorder:
+    """A body that walks nothing: it records the reduced model's input ``u`` of every sample
+    (the trace holds the states, not the inputs). With a body an episode goes on past the
+    reduced model's collision; this one ends its walk in the first sample where, on its own
+    fine grid, the CoM comes within sigma0 of someone, so that the episode ends in the same
+    sample as without a body."""
+
+    robot = None
+
+    def __init__(self, crowd: Crowd, config: EpisodeConfig) -> None:
+        self.crowd = crowd
+        self.sigma0 = config.settings.min_distance_m
+        self.grid = _FineGrid(config.robot.omega, config.settings.sample_s)
+        self.u: list[np.ndarray] = []
+
+    def advance(self, t_s, x, u, phase, plan_at_rest) -> str | None:
+        self.u.append(np.array(u))
+        d = self.grid.distances(x, u, self.crowd.at(t_s), self.crowd.velocities_mps)
+        return "fell" if d.size and d.min() < self.sigma0 else None
+
+    def verdict(self, walk_s: float) -> BodyVerdict:
+        return BodyVerdict(**dict.fromkeys(f.name for f in dataclasses.fields(BodyVerdict)))
+
+    def trace(self, rows: int) -> dict:
+        return {}
+
+
+def _episode(config: EpisodeConfig, crowd: Crowd | None = None):
+    """``run_episode`` with an ``_InputRecorder``; the result and the inputs ``(n, 2)``."""
+    recorders = []
+
+    def factory(c: Crowd) -> _InputRecorder:
+        recorders.append(_InputRecorder(c, config))
+        return recorders[0]
+
+    r = run_episode(config, crowd=crowd, body=factory)
+    return r, np.array(recorders[0].u)
+
+
+def _check_distance_on_a_fine_grid(result, inputs: np.ndarray) -> None:
+    """The summary's ``min_distance`` and collision against distances recomputed from the
+    trace on a 1 ms grid (``_FineGrid``), with the inputs the episode executed.
+
+    The collision check samples the distance every ``h = T / SUBSTEPS`` (10 ms); between two
+    of its instants the distance ``d`` dips below their chord by at most ``K h^2 / 8``,
+    ``K`` a bound of ``|d''| <= |r'|^2 / d + |r''|`` (``r`` the CoM-to-person vector: the
+    relative velocity and the CoM's acceleration), taken over the grid. Its instants are
+    grid instants, so the summary's minimum lies between the grid's minimum and that
+    minimum plus ``K h^2 / 8``. A collision is located by ``BISECTIONS`` bisections of a
+    10 ms bracket: the distance must cross sigma0 between ``collision_time - 2 h / 2^20``
+    and ``collision_time``, and the grid must see nobody within sigma0 before it.
+    """
+    s, tr = result.summary.reduced, result.trace
+    config = result.summary.config
+    sigma0, sample_s = config.settings.min_distance_m, config.settings.sample_s
+    grid = _FineGrid(config.robot.omega, sample_s)
+    n = len(tr["t"])
+    assert len(inputs) == n, (
+        f"the 1 ms grid found someone within sigma0 at sample {len(inputs) - 1}, "
+        f"the episode's collision check at {s.collision_time}")
+    x = np.stack((tr["com"], tr["com_vel"], tr["com_acc"]), axis=2)  # (n, 2, 3)
+    states = np.stack([grid.states(x[k], inputs[k]) for k in range(n)])  # (n, S, 3, 2)
+    # Each sample's grid ends on the next sample's state: the inputs are the executed ones.
+    np.testing.assert_allclose(states[:-1, -1], x[1:].transpose(0, 2, 1), rtol=0, atol=1e-9)
+    times = tr["t"][:, None] + grid.tau[None]  # (n, S)
+    people = tr["people"][:, None] + grid.tau[None, :, None, None] * tr["people_vel"][:, None]
+    rel = people - states[:, :, 0, None, :]  # (n, S, Z, 2)
+    d = np.linalg.norm(rel, axis=3)
+    rate = tr["people_vel"][:, None] - states[:, :, 1, None, :]
+    curvature = (np.sum(rate**2, axis=3) / d
+                 + np.linalg.norm(states[:, :, 2], axis=2)[:, :, None]).max()
+    h = sample_s / SUBSTEPS
+    slack = curvature * h**2 / 8
+    assert d.min() - 1e-12 <= s.min_distance <= d.min() + slack, (
+        f"min distance {s.min_distance!r} against {d.min()!r} on the grid (+{slack:.2e})")
+    if not s.collided:
+        assert d.min() >= sigma0, f"within sigma0 at t = {times.flat[np.argmin(d.min(2))]}"
+        return
+    bracket = 2 * h / 2**BISECTIONS
+    t_c = s.collision_time
+    below = d.min(axis=2) < sigma0
+    assert below.any(), f"nobody within sigma0 on the grid, collision at {t_c}"
+    first = times[below].min()
+    assert t_c - bracket <= first <= t_c + GRID_S, (
+        f"first within sigma0 on the grid at {first}, collision at {t_c}")
+
+    def exact(t: float) -> np.ndarray:
+        k = min(int(t // sample_s), n - 1)
+        a, b = transition(config.robot.omega, t - tr["t"][k])
+        com = x[k] @ a[0] + b[0] * inputs[k]
+        return np.linalg.norm(tr["people"][k] + (t - tr["t"][k]) * tr["people_vel"][k] - com,
+                              axis=1)
+
+    at = exact(t_c)
+    assert at.min() < sigma0, f"{at.min()!r} m from person {np.argmin(at)} at {t_c}"
+    assert int(np.argmin(at)) == s.collision_person
+    if t_c > bracket:
+        before = exact(t_c - bracket)
+        assert before.min() >= sigma0, f"{before.min()!r} m at {t_c - bracket}"
+
+
+@pytest.mark.parametrize("seed", [0, 1])  # without and with a collision
+def test_the_input_recorder_leaves_the_episode_as_it_is(seed: int) -> None:
+    config = EpisodeConfig(M=1, Z=32, seed=seed)
+    plain = run_episode(config)
+    recorded, inputs = _episode(config)
+    assert plain.summary.reduced.collided == bool(seed)
+    same = ("collided", "collision_time", "collision_person", "at_rest_at_collision",
+            "speed_at_collision", "min_distance", "replans", "qp_solves")
+    for name in same:
+        assert getattr(recorded.summary.reduced, name) == getattr(plain.summary.reduced, name)
+    assert recorded.trace.keys() == plain.trace.keys()
+    for key, values in plain.trace.items():
+        np.testing.assert_array_equal(recorded.trace[key], values, err_msg=key)
+    assert len(inputs) == len(plain.trace["t"])
 
 
 def test_same_seed_same_crowd_for_every_setting() -> None:
@@ -47,6 +191,7 @@ def test_crowd_follows_the_protocol() -> None:
     assert np.abs(crowd.velocities_mps[:, 1]).max() > 0.19  # spans the range
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("M", [1, 4, 8])
 @pytest.mark.parametrize("Z", [8, 16, 32])
 def test_passive_safety_without_uncertainty(M: int, Z: int) -> None:
@@ -54,7 +199,8 @@ def test_passive_safety_without_uncertainty(M: int, Z: int) -> None:
     moving_collisions = 0
     collisions = 0
     for seed in range(50):
-        r = run_episode(EpisodeConfig(M=M, Z=Z, seed=seed))
+        r, inputs = _episode(EpisodeConfig(M=M, Z=Z, seed=seed))
+        _check_distance_on_a_fine_grid(r, inputs)
         s = r.summary.to_dict()
         d = _distances(r)
         moving = _moving(r)
@@ -63,12 +209,11 @@ def test_passive_safety_without_uncertainty(M: int, Z: int) -> None:
             moving_collisions += not s["at_rest_at_collision"]
             d, moving = d[:-1], moving[:-1]  # the collision sample itself
         assert np.all(d[moving] >= SIGMA0), f"seed {seed}: too close while moving"
-        if s["min_distance"] is not None and not s["collided"]:
-            assert s["min_distance"] >= SIGMA0
     assert moving_collisions == 0
     assert collisions < 50
 
 
+@pytest.mark.slow
 @settings(max_examples=150, derandomize=True, deadline=None)
 @given(seed=st.integers(100, 10**6), M=st.integers(1, 8), phase=st.integers(0, 7),
        Z=st.sampled_from([8, 16, 24, 32]))
@@ -77,7 +222,8 @@ def test_passive_safety_is_an_invariant(seed: int, M: int, phase: int, Z: int) -
     sigma0 from everyone while it moves, and a collision finds it captured: its capture
     point on the CoP, the CoP inside the last support foot."""
     prof = profile("paper")
-    r = run_episode(EpisodeConfig(M=M, Z=Z, seed=seed, phase=phase))
+    r, inputs = _episode(EpisodeConfig(M=M, Z=Z, seed=seed, phase=phase))
+    _check_distance_on_a_fine_grid(r, inputs)
     s, tr = r.summary.to_dict(), r.trace
     d, moving = _distances(r), _moving(r)
     event("collided at rest" if s["collided"] else "no collision")
@@ -152,12 +298,14 @@ def test_plans_in_crowds_hold_every_constraint() -> None:
         assert checker.plans > 50
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("pos_unc", "vel_unc"), [(0.3, 0.0), (0.0, 0.1), (0.3, 0.1)])
 def test_with_uncertainty_the_robot_never_collides_while_moving(pos_unc, vel_unc) -> None:
     for M in (1, 8):
         for seed in range(15):
-            r = run_episode(EpisodeConfig(M=M, Z=32, seed=seed, pos_unc=pos_unc,
-                                          vel_unc=vel_unc))
+            r, inputs = _episode(EpisodeConfig(M=M, Z=32, seed=seed, pos_unc=pos_unc,
+                                               vel_unc=vel_unc))
+            _check_distance_on_a_fine_grid(r, inputs)
             d, moving = _distances(r), _moving(r)
             if r.summary.to_dict()["collided"]:
                 assert r.summary.to_dict()["at_rest_at_collision"]

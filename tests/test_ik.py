@@ -11,10 +11,8 @@ from hypothesis import strategies as st
 from crowdwalk.models.description import TALOS
 from crowdwalk.models.pinocchio_model import load
 from crowdwalk.models.posture import LIMIT_MARGIN_RAD, walking_posture
-from crowdwalk.planner import profile
+from crowdwalk.models.profile import talos_profile
 from crowdwalk.wbc.ik import DifferentialIk, IkQp, IkSettings, polish
-
-pytestmark = pytest.mark.fullbody
 
 
 @pytest.fixture(scope="module")
@@ -24,7 +22,7 @@ def robot():
 
 @pytest.fixture(scope="module")
 def q_walk(robot):
-    return walking_posture(robot, profile("talos").com_height_m)
+    return walking_posture(robot, talos_profile().com_height_m)
 
 
 def _perturbed(robot, q_walk, rng: np.random.Generator, at_limits: int = 0):

@@ -4,14 +4,16 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import walk
 
 from crowdwalk.models.description import TALOS, robots_dir
 from crowdwalk.models.mapping import JointMap
 from crowdwalk.models.mujoco_model import build
 from crowdwalk.models.pedestrians import PEDESTRIAN, place, robot_contacts
 from crowdwalk.models.pinocchio_model import load
-
-pytestmark = pytest.mark.fullbody
+from crowdwalk.models.posture import walking_posture
+from crowdwalk.models.profile import talos_profile
+from crowdwalk.planner import WalkingMpc, profile
 
 
 @pytest.fixture(scope="module")
@@ -39,6 +41,7 @@ def test_the_urdf_is_found_through_the_installed_distribution() -> None:
     assert robots_dir().name == "robots"
 
 
+@pytest.mark.fullbody
 def test_placements_masses_and_com_agree(pin_robot, mj_robot) -> None:
     model, data = pin_robot.model, pin_robot.data()
     mj, mjd = mj_robot.model, mj_robot.data()
@@ -67,6 +70,7 @@ def test_placements_masses_and_com_agree(pin_robot, mj_robot) -> None:
         np.testing.assert_allclose(jmap.q_from_mujoco(mjd.qpos), q, atol=1e-12)
 
 
+@pytest.mark.fullbody
 def test_velocity_mapping_round_trip(pin_robot, mj_robot) -> None:
     jmap = JointMap(pin_robot.model, mj_robot)
     rng = np.random.default_rng(1)
@@ -89,6 +93,7 @@ def _hold_posture(mj_robot, pin_robot, jmap):
     return d
 
 
+@pytest.mark.fullbody
 def test_standing_in_the_walking_posture_for_10s(pin_robot, mj_robot) -> None:
     jmap = JointMap(pin_robot.model, mj_robot)
     m = mj_robot.model
@@ -105,6 +110,7 @@ def test_standing_in_the_walking_posture_for_10s(pin_robot, mj_robot) -> None:
     assert other_contacts == 0
 
 
+@pytest.mark.fullbody
 def test_a_pedestrian_walking_into_the_robot_is_reported_when_they_overlap(
         pin_robot, mj_robot) -> None:
     jmap = JointMap(pin_robot.model, mj_robot)
@@ -136,10 +142,6 @@ def test_a_pedestrian_walking_into_the_robot_is_reported_when_they_overlap(
 
 
 def test_walking_posture_and_the_derived_profile(pin_robot) -> None:
-    from crowdwalk.models.posture import walking_posture
-    from crowdwalk.models.profile import talos_profile
-    from crowdwalk.planner import profile
-
     prof = talos_profile()
     assert profile("talos") is prof
     q = walking_posture(pin_robot, prof.com_height_m)
@@ -161,10 +163,6 @@ def test_walking_posture_and_the_derived_profile(pin_robot) -> None:
 
 
 def test_the_talos_profile_walks_at_the_reference_speed() -> None:
-    from conftest import walk
-
-    from crowdwalk.planner import WalkingMpc, profile
-
     mpc = WalkingMpc(profile("talos"))
     states, _, _, _ = walk(mpc, 120, period=1)
     com = states[:, :, 0]

@@ -26,8 +26,8 @@ def _rotation(yaw: float) -> np.ndarray:
 @given(px=coords, py=coords, cx=coords, cy=coords, yaw=st.floats(-math.pi, math.pi),
        hx=st.floats(0.01, 0.2), hy=st.floats(0.01, 0.2))
 def test_the_shift_is_the_distance_to_the_rectangle(px, py, cx, cy, yaw, hx, hy) -> None:
-    """Checked against ``crowdwalk.sims.body.soles.rectangle_margin`` (MuJoCo's row-major rotation): a
-    point inside stays, a point outside moves by its distance, onto the edge."""
+    """Checked against ``crowdwalk.sims.body.soles.rectangle_margin`` (MuJoCo's row-major
+    rotation): a point inside stays, a point outside moves by its distance, onto the edge."""
     point, centre, rot = np.array([px, py]), np.array([cx, cy]), _rotation(yaw)
     rot9 = np.eye(3)
     rot9[:2, :2] = rot

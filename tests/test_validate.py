@@ -9,14 +9,13 @@ import pytest
 
 from crowdwalk.sims.study.validate import disagreement, stratified_sample
 
-pytestmark = pytest.mark.fullbody
-
 
 def _cli(*args):
     return subprocess.run([sys.executable, "-m", "crowdwalk", *args], capture_output=True,
                           text=True, check=True, timeout=900)
 
 
+@pytest.mark.fullbody
 def test_validate_a_two_scenario_study(tmp_path) -> None:
     db = tmp_path / "study.sqlite"
     _cli("sweep", "--M", "4", "--Z", "8,16", "--crowds", "1", "--duration", "5", "--db",

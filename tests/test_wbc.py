@@ -7,19 +7,18 @@ import pytest
 from crowdwalk.models.description import TALOS
 from crowdwalk.models.pinocchio_model import load
 from crowdwalk.models.posture import walking_posture
-from crowdwalk.planner import Navigator, WalkingMpc, profile
+from crowdwalk.models.profile import talos_profile
+from crowdwalk.planner import Navigator, WalkingMpc
 from crowdwalk.planner.plan import SupportPhase
 from crowdwalk.wbc.ik import IkError
 from crowdwalk.wbc.kinematic import KinematicBody
 from crowdwalk.wbc.swing import SwingTrajectory
 from crowdwalk.wbc.tracker import WholeBodyTracker
 
-pytestmark = pytest.mark.fullbody
-
 
 @pytest.fixture(scope="module")
 def setup():
-    prof = profile("talos")
+    prof = talos_profile()
     robot = load(TALOS)
     return prof, robot, walking_posture(robot, prof.com_height_m)
 

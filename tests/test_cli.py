@@ -7,6 +7,7 @@ import sys
 import numpy as np
 import pytest
 
+from crowdwalk import __version__
 from crowdwalk.planner import PROFILES
 from crowdwalk.sims.cli.main import main
 
@@ -126,3 +127,18 @@ def test_unwritable_trace_path(tmp_path, capsys) -> None:
     assert code == 2
     assert err.startswith("crowdwalk episode: --trace: directory ") and err.count("\n") == 1
     assert not bad.parent.exists()
+
+
+def test_python_dash_m_crowdwalk() -> None:
+    """``python -m crowdwalk`` is the command line: version, help, and bad input's exit 2."""
+    def run(*args):
+        return subprocess.run([sys.executable, "-m", "crowdwalk", *args], capture_output=True,
+                              text=True, timeout=120)
+
+    version = run("--version")
+    assert version.returncode == 0 and version.stdout == f"crowdwalk {__version__}\n"
+    usage = run("--help")
+    assert usage.returncode == 0 and usage.stdout.startswith("usage: crowdwalk ")
+    bad = run("episode", "--M", "0")
+    assert bad.returncode == 2 and bad.stderr == ("crowdwalk episode: --M: expected an "
+                                                  "integer in [1, 16], received 0\n")

@@ -1,5 +1,7 @@
-"""Sweeps: resumable after SIGKILL, Ray backend equal to local, failures recorded, report."""
+"""Sweeps: resumable after SIGKILL and Ctrl-C, Ray backend equal to local, failures recorded,
+report."""
 
+import contextlib
 import json
 import os
 import signal
@@ -9,6 +11,7 @@ import sys
 import tempfile
 import time
 from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 import pytest
 
@@ -51,6 +54,21 @@ def _done(db) -> int:
         return 0
 
 
+def _group_alive(pgid: int, wait_s: float) -> bool:
+    """Whether processes of the group still run after ``wait_s`` (zombies do not count)."""
+    deadline = time.monotonic() + wait_s
+    while True:
+        alive = []
+        for stat in Path("/proc").glob("[0-9]*/stat"):
+            with contextlib.suppress(OSError):
+                fields = stat.read_text().rsplit(")", 1)[1].split()
+                if int(fields[2]) == pgid and fields[0] != "Z":
+                    alive.append(stat.parent.name)
+        if not alive or time.monotonic() > deadline:
+            return bool(alive)
+        time.sleep(0.1)
+
+
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
     db = tmp_path_factory.mktemp("ref") / "ref.sqlite"
@@ -77,6 +95,40 @@ def test_sigkill_then_resume_gives_the_uninterrupted_result(tmp_path, reference)
     assert rows == ref
     again = json.loads(_sweep(db).stdout)  # nothing left to do
     assert again["ran"] == 0 and again["rows"] == N_EPISODES
+
+
+def test_ctrl_c_one_line_exit_130_then_resume_gives_the_uninterrupted_result(
+        tmp_path, reference) -> None:
+    db, rec = tmp_path / "study.sqlite", tmp_path / "rec"
+    cmd = [sys.executable, "-m", "crowdwalk", "-q", "sweep", *GRID, "--db", str(db),
+           "--workers", "1", "--rerun-every", "1", "--recordings", str(rec)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    deadline = time.monotonic() + 120
+    while _done(db) < 1 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)  # as Ctrl-C: to the driver and its workers
+    try:
+        out, err = proc.communicate(timeout=60)
+        left = _group_alive(proc.pid, wait_s=10)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130
+    assert err == "crowdwalk: interrupted\n" and out == ""
+    assert not left, "worker processes left running"
+    partial = _done(db)
+    assert 1 <= partial < N_EPISODES, "the sweep must be interrupted part-way"
+    assert [f.name for f in rec.iterdir() if not f.name.endswith(".rrd")] == []
+    assert [f.name for f in rec.iterdir() if f.name.startswith(".")] == []  # no temporary file
+    resumed = json.loads(_sweep(db, "--workers", "2", "--quiet").stdout)
+    assert resumed["skipped"] == partial and resumed["ran"] == N_EPISODES - partial
+    rows, ref = _rows(db), _rows(reference)
+    for row in rows.values():
+        row.pop("recording")
+    for row in ref.values():
+        row.pop("recording")
+    assert rows == ref
 
 
 def test_ray_backend_gives_the_same_rows(tmp_path, reference) -> None:

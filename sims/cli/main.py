@@ -1,196 +1,195 @@
 """The ``crowdwalk`` command line.
 
-Exit codes: 0 done (whatever the episode's outcome), 2 bad input (one line on stderr naming
-the option and what was expected; no output file left behind), 1 an internal error.
+Exit codes: 0 done (whatever the episodes' outcomes); 1 an internal error, or episodes of a
+``sweep`` or ``validate`` that failed (their ids on stderr; the next run retries them); 2 bad
+input (one line on stderr naming the option, what was expected and what was received;
+nothing left on disk); 130 interrupted (Ctrl-C); 143 terminated (SIGTERM). Ctrl-C and
+SIGTERM unwind the command, so temporary files are removed and the results database keeps
+every finished episode. Diagnostics and progress go through ``logging`` on stderr (``-v``,
+``-q``); a command's results (the summary, the JSON, the report) go to stdout.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
+import logging
 import os
 import shutil
+import signal
 import sys
+import threading
 from pathlib import Path
 
 from crowdwalk.sims.body.factory import full_body
 from crowdwalk.sims.cli import bench
+from crowdwalk.sims.cli.parser import WEB_VIEWER_PORT, BadInput, build_parser
 from crowdwalk.sims.episode.loop import run_episode
 from crowdwalk.sims.output.files import check_writable, write_npz
 from crowdwalk.sims.output.recording import EpisodeRecorder, write
 from crowdwalk.sims.scenario.config import EpisodeConfig
 from crowdwalk.sims.study.executors import executor_factory
 from crowdwalk.sims.study.grid import Grid, grid_from_preset
+from crowdwalk.sims.study.jobs import RunCounts
 from crowdwalk.sims.study.report import write_report
-from crowdwalk.sims.study.sweep import run_sweep
+from crowdwalk.sims.study.store import Store, StoreError, check_database
+from crowdwalk.sims.study.sweep import STUDY_COLUMNS, run_sweep
 from crowdwalk.sims.study.validate import run_validation
 
-
-class BadInput(Exception):
-    """A user error: reported on one line, exit code 2."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, exit 2
-        raise BadInput(f"{self.prog}: {message}")
+log = logging.getLogger("crowdwalk")
+#: The port of rerun's gRPC server, which the web viewer reads the recording from.
+RERUN_GRPC_PORT = 9876
 
 
-def _episode_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--M", type=int, default=4, help="planning period [samples] (1..N)")
-    p.add_argument("--Z", type=int, default=16, help="crowd size (0 = no crowd)")
-    p.add_argument("--seed", type=int, default=0, help="crowd and perception seed")
-    p.add_argument("--pos-unc", type=float, default=0.0, help="position uncertainty [m]")
-    p.add_argument("--vel-unc", type=float, default=0.0, help="velocity uncertainty [m/s]")
-    p.add_argument("--duration", type=float, default=20.0, help="episode length [s]")
-    p.add_argument("--phase", type=int, default=0,
-                   help="re-planning offset within the step [samples]")
-    p.add_argument("--profile", default=None, help="robot profile (default: paper)")
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that ``finally`` blocks and context managers
+    (temporary files, the store, the workers) clean up on the way out."""
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="crowdwalk", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-
-    ep = sub.add_parser("episode", help="one episode (reduced model)")
-    _episode_args(ep)
-    ep.add_argument("--stop-at", type=float, default=None, help="stop walking at this time [s]")
-    ep.add_argument("--fullbody", action="store_true",
-                    help="walk the plans with Talos in MuJoCo (default profile: talos)")
-    ep.add_argument("--no-stabilizer", action="store_true",
-                    help="full body: no DCM feedback, the plan alone")
-    ep.add_argument("--kinematic", action="store_true",
-                    help="full body without physics: the IK on its own model")
-    ep.add_argument("--json", action="store_true", help="print the summary as one JSON object")
-    ep.add_argument("--trace", metavar="PATH.npz", help="write the per-sample trace")
-    ep.add_argument("--rerun", metavar="PATH.rrd", help="write a rerun recording")
-
-    vw = sub.add_parser("view", help="open a recording in the rerun viewer")
-    vw.add_argument("path", help="a .rrd recording")
-
-    sw = sub.add_parser("sweep", help="many episodes over a grid, into a results database")
-    sw.add_argument("--preset", default=None, help="a grid by name (paper, smoke)")
-    sw.add_argument("--M", type=_int_list, default=None, help="planning periods, e.g. 1,4,8")
-    sw.add_argument("--Z", type=_int_list, default=None, help="crowd sizes, e.g. 8,16,32")
-    sw.add_argument("--pos-unc", type=_float_list, default=None, help="e.g. 0,0.15,0.3 [m]")
-    sw.add_argument("--vel-unc", type=_float_list, default=None, help="e.g. 0,0.05,0.1 [m/s]")
-    sw.add_argument("--phase", type=_int_list, default=None, help="re-planning offsets")
-    sw.add_argument("--crowds", type=int, default=None, help="crowds (seeds 0..crowds-1)")
-    sw.add_argument("--duration", type=float, default=None, help="episode length [s]")
-    sw.add_argument("--profile", default=None, help="robot profile (default: paper)")
-    sw.add_argument("--workers", type=int, default=None, help="worker processes [all cores]")
-    sw.add_argument("--db", default="logs/study.sqlite", help="results database")
-    sw.add_argument("--backend", default="local", choices=["local", "ray"])
-    sw.add_argument("--address", default=None, help="Ray cluster address (default: local)")
-    sw.add_argument("--quiet", action="store_true", help="no progress on stderr")
-    sw.add_argument("--rerun-every", type=int, default=None, metavar="K",
-                    help="record every K-th episode, and every one that collided")
-    sw.add_argument("--recordings", default="logs/recordings", help="folder for recordings")
-
-    va = sub.add_parser("validate", help="full-body re-runs of a sample of a study's episodes")
-    va.add_argument("--db", default="logs/study.sqlite", help="a study's results database")
-    va.add_argument("--sample", type=_sample, default=60, help="scenarios to re-run, or 'all'")
-    va.add_argument("--workers", type=int, default=None, help="worker processes [all cores]")
-    va.add_argument("--backend", default="local", choices=["local", "ray"])
-    va.add_argument("--address", default=None, help="Ray cluster address (default: local)")
-    va.add_argument("--recordings", default="logs/validate",
-                    help="folder for the traces of disagreements")
-    va.add_argument("--quiet", action="store_true", help="no progress on stderr")
-
-    rp = sub.add_parser("report", help="tables and plots from a results database")
-    rp.add_argument("--db", default="logs/study.sqlite")
-    rp.add_argument("--out", default=None, help="folder for Markdown, CSV and PNG files")
-
-    bench = sub.add_parser("bench", help="performance figures")
-    bench.add_argument("what", choices=["planner", "episode", "wbc", "fullbody"])
-    bench.add_argument("--repeats", type=int, default=None)
-    return parser
+def _on_sigterm(signum, frame) -> None:
+    raise Terminated(signum)
 
 
-def _list_of(cast, what: str):
-    def parse(text: str) -> list:
-        try:
-            return [cast(v) for v in text.split(",")]
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected {what} separated by commas, "
-                                             f"received {text!r}") from None
-    return parse
+def find_viewer() -> str | None:
+    """The ``rerun`` viewer installed beside the running interpreter, else the one on PATH."""
+    beside = Path(sys.executable).parent / "rerun"
+    if beside.is_file() and os.access(beside, os.X_OK):
+        return str(beside)
+    return shutil.which("rerun")
 
 
-_int_list = _list_of(int, "integers")
-_float_list = _list_of(float, "numbers")
-
-
-def _sample(text: str) -> int | None:
-    if text == "all":
-        return None
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1 or 'all', received {text!r}")
-    return value
+def viewer_command(viewer: str, path: str, web: bool = False,
+                   port: int = WEB_VIEWER_PORT) -> list[str]:
+    """The viewer's command line: a native window, or rerun's web viewer served over HTTP on
+    ``port`` (the page reads the recording from rerun's gRPC server)."""
+    if web:
+        return [viewer, "--web-viewer", "--web-viewer-port", str(port), path]
+    return [viewer, path]
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
     if not Path(args.path).is_file():
-        raise BadInput(f"crowdwalk view: no recording at {args.path!r}")
-    viewer = shutil.which("rerun")
+        raise BadInput(f"crowdwalk view: expected a .rrd recording, received {args.path!r} "
+                       "(no such file)")
+    if not 0 <= args.port <= 65535:
+        raise BadInput(f"crowdwalk view: --port: expected an integer in [0, 65535], "
+                       f"received {args.port}")
+    viewer = find_viewer()
     if viewer is None:
-        raise BadInput("crowdwalk view: the rerun viewer is not installed (pip install rerun-sdk)")
-    os.execv(viewer, [viewer, args.path])
+        raise BadInput(f"crowdwalk view: expected the rerun viewer beside {sys.executable} or "
+                       "on PATH, found neither (pip install rerun-sdk)")
+    command = viewer_command(viewer, args.path, args.web, args.port)
+    if args.web:
+        log.info("crowdwalk view: rerun serves the web viewer on HTTP port %d and the "
+                 "recording on gRPC port %d; open the address it prints (from another machine, "
+                 "forward both ports)", args.port, RERUN_GRPC_PORT)
+    log.debug("crowdwalk view: %s", " ".join(command))
+    os.execv(viewer, command)
     return 0
+
+
+def _finished(name: str, result: RunCounts) -> int:
+    """Print the run's counts as JSON; list the failed episodes on stderr (exit code 1)."""
+    print(json.dumps(dataclasses.asdict(result)))
+    for eid in result.failed_ids:
+        log.warning("crowdwalk %s: episode %s failed (its error is in the database; the "
+                    "next run retries it)", name, eid)
+    return 1 if result.failed_ids else 0
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
-    if not Path(args.db).is_file():
-        raise BadInput(f"crowdwalk validate: --db: no database at {args.db!r}")
     try:
+        with Store(args.db, STUDY_COLUMNS, readonly=True) as study:
+            done = len(study.finished_ids())
+        if not done:
+            raise ValueError(f"--db: expected a study with finished episodes, received "
+                             f"{args.db!r} (none finished)")
+        check_database(args.db, writable=True)  # the validation's table is written there
         factory = executor_factory(args.backend, args.workers, args.address)
-        result = run_validation(args.db, args.sample, factory, quiet=args.quiet,
-                                recordings_dir=args.recordings)
     except ValueError as e:
         raise BadInput(f"crowdwalk validate: {e}") from None
-    print(json.dumps(dataclasses.asdict(result)))
-    return 0
+    try:
+        result = run_validation(args.db, args.sample, factory, quiet=args.quiet,
+                                recordings_dir=args.recordings)
+    except StoreError as e:  # raised when the database is opened, before any episode
+        raise BadInput(f"crowdwalk validate: {e}") from None
+    return _finished("validate", result)
 
 
-def _cmd_sweep(args: argparse.Namespace) -> int:
+def _grid(args: argparse.Namespace) -> Grid:
     explicit = {"M": args.M, "Z": args.Z, "pos_unc": args.pos_unc, "vel_unc": args.vel_unc,
                 "phase": args.phase, "crowds": args.crowds, "duration": args.duration,
                 "profile": args.profile}
+    if args.preset:
+        return grid_from_preset(args.preset, **explicit)
+    missing = [f"--{k.replace('_', '-')}" for k in ("M", "Z", "crowds") if explicit[k] is None]
+    if missing:
+        raise ValueError(f"expected --preset or explicit lists; missing {', '.join(missing)}")
+    defaults = {"pos_unc": [0.0], "vel_unc": [0.0], "phase": [0], "duration": 20.0,
+                "profile": "paper"}
+    return Grid(**{k: v if v is not None else defaults[k] for k, v in explicit.items()})
+
+
+def _make_folder(folder: Path) -> list[Path]:
+    """Create ``folder`` and its missing parents; the folders created, innermost first."""
+    created = []
+    while not folder.exists():
+        created.append(folder)
+        folder = folder.parent
     try:
-        if args.preset:
-            grid = grid_from_preset(args.preset, **explicit)
-        else:
-            missing = [f"--{k.replace('_', '-')}" for k in ("M", "Z", "crowds")
-                       if explicit[k] is None]
-            if missing:
-                raise ValueError(f"expected --preset or explicit lists; missing "
-                                 f"{', '.join(missing)}")
-            defaults = {"pos_unc": [0.0], "vel_unc": [0.0], "phase": [0], "duration": 20.0,
-                        "profile": "paper"}
-            grid = Grid(**{k: v if v is not None else defaults[k] for k, v in explicit.items()})
+        for f in reversed(created):
+            f.mkdir()
+    except OSError as e:
+        _remove_folders(created)
+        raise ValueError(f"--db: expected a path whose folder can be created, received "
+                         f"{str(created[0])!r} ({e.strerror})") from None
+    return created
+
+
+def _remove_folders(created: list[Path]) -> None:
+    for f in created:
+        with contextlib.suppress(OSError):
+            f.rmdir()
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    try:
+        grid = _grid(args)
         factory = executor_factory(args.backend, args.workers, args.address)
-        if not Path(args.db).exists():
-            check_writable(args.db, "--db")
         if args.rerun_every is not None and args.rerun_every < 1:
             raise ValueError(f"--rerun-every: expected an integer >= 1, "
                              f"received {args.rerun_every!r}")
     except ValueError as e:
         raise BadInput(f"crowdwalk sweep: {_as_option(str(e))}") from None
-    configs = grid.configs()
-    result = run_sweep(configs, args.db, factory, quiet=args.quiet,
-                       rerun_every=args.rerun_every, recordings_dir=args.recordings)
-    print(json.dumps(dataclasses.asdict(result)))
-    return 0
+    created: list[Path] = []
+    try:
+        created = _make_folder(Path(args.db).parent)
+        check_database(args.db, writable=True)
+    except ValueError as e:
+        _remove_folders(created)
+        raise BadInput(f"crowdwalk sweep: {e}") from None
+    if created:
+        log.info("crowdwalk sweep: created the folder %s for the database", created[0])
+    try:
+        result = run_sweep(grid.configs(), args.db, factory, quiet=args.quiet,
+                           rerun_every=args.rerun_every, recordings_dir=args.recordings)
+    except StoreError as e:  # raised when the database is opened, before any episode
+        _remove_folders(created)
+        raise BadInput(f"crowdwalk sweep: {e}") from None
+    return _finished("sweep", result)
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    if not Path(args.db).is_file():
-        raise BadInput(f"crowdwalk report: --db: no database at {args.db!r}")
-    print(write_report(args.db, args.out))
+    if args.out is not None and Path(args.out).exists() and not Path(args.out).is_dir():
+        raise BadInput(f"crowdwalk report: --out: expected a folder, received the file "
+                       f"{args.out!r}")
+    try:
+        text = write_report(args.db, args.out)
+    except StoreError as e:  # raised when the database is opened, before anything is written
+        raise BadInput(f"crowdwalk report: {e}") from None
+    print(text)
     return 0
 
 
@@ -216,9 +215,11 @@ def _cmd_episode(args: argparse.Namespace) -> int:
     result = run_episode(config, body=body, observer=recorder)
     if args.trace:
         write_npz(args.trace, result.trace)
+        log.debug("crowdwalk episode: wrote the trace %s", args.trace)
     if recorder is not None:
         write(args.rerun, result, recorder, config.settings.sample_s,
               config.settings.perception_range_m)
+        log.debug("crowdwalk episode: wrote the recording %s", args.rerun)
     summary = result.summary.to_dict()
     if args.json:
         print(json.dumps(summary, allow_nan=False))
@@ -250,16 +251,65 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+HANDLERS = {"episode": _cmd_episode, "sweep": _cmd_sweep, "report": _cmd_report,
+            "validate": _cmd_validate, "view": _cmd_view, "bench": _cmd_bench}
+
+
+@contextlib.contextmanager
+def _stderr_logging():
+    """The ``crowdwalk`` loggers on the current stderr, one message a line, for the duration
+    of a command; yields a function that sets the level."""
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("%(message)s"))
+    previous = log.level
+    log.addHandler(handler)
+    log.setLevel(logging.INFO)
     try:
-        args = parser.parse_args(argv)
-        handlers = {"episode": _cmd_episode, "sweep": _cmd_sweep, "report": _cmd_report,
-                    "validate": _cmd_validate, "view": _cmd_view, "bench": _cmd_bench}
-        return handlers[args.command](args)
-    except BadInput as e:
-        print(str(e).splitlines()[0], file=sys.stderr)
-        return 2
+        yield log.setLevel
+    finally:
+        log.removeHandler(handler)
+        log.setLevel(previous)
+
+
+@contextlib.contextmanager
+def _sigterm_raises():
+    """SIGTERM raises ``Terminated`` while the command runs (main thread only: Python runs
+    signal handlers there)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _level(args: argparse.Namespace) -> int:
+    """INFO by default, one step down per ``-v``, one up per ``-q`` (or ``--quiet``); errors
+    always show."""
+    steps = args.quiet_global + bool(getattr(args, "quiet", False)) - args.verbose
+    return min(max(logging.INFO + 10 * steps, logging.DEBUG), logging.ERROR)
+
+
+def main(argv: list[str] | None = None) -> int:
+    with _stderr_logging() as set_level, _sigterm_raises():
+        try:
+            try:
+                args = build_parser().parse_args(argv)
+            except SystemExit as e:  # --help, --version
+                return e.code or 0
+            set_level(_level(args))
+            return HANDLERS[args.command](args)
+        except BadInput as e:
+            log.error("%s", str(e).splitlines()[0])
+            return 2
+        except KeyboardInterrupt:
+            log.error("crowdwalk: interrupted")
+            return 130
+        except Terminated:
+            log.error("crowdwalk: terminated")
+            return 143
 
 
 if __name__ == "__main__":

@@ -7,16 +7,49 @@ writing and resuming stay in ``crowdwalk.sims.study.jobs``.
 from __future__ import annotations
 
 import os
+import signal
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from multiprocessing import get_context
+
+from crowdwalk.sims.output.files import remove_pending
 
 INSTALL_CLUSTER = "pip install 'crowdwalk[cluster]'"
 
 
+def _worker_signals() -> None:
+    """In a local worker: Ctrl-C is the driver's to handle (the terminal sends it to the
+    whole process group), and SIGTERM, which the driver sends to stop its workers, removes
+    the temporary file of a recording being written and ends the process at once."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _end_worker)
+
+
+def _end_worker(signum, frame) -> None:
+    remove_pending()
+    os._exit(128 + signum)
+
+
+class LocalExecutor(ProcessPoolExecutor):
+    """A process pool with the spawn context (no fork of a threaded parent) whose workers
+    leave interrupts to the driver, and which the driver can stop at once."""
+
+    def __init__(self, workers: int | None) -> None:
+        super().__init__(max_workers=workers or os.cpu_count() or 1,
+                         mp_context=get_context("spawn"), initializer=_worker_signals)
+
+    def terminate_workers(self) -> None:
+        """SIGTERM to every worker: their running batches are abandoned (re-run later).
+
+        The workers are those of the pool's own table (``ProcessPoolExecutor._processes``);
+        the pool then fails the batches not yet returned."""
+        for process in list((self._processes or {}).values()):
+            if process.is_alive():
+                process.terminate()
+
+
 def local_executor(workers: int | None) -> Executor:
-    """A process pool with the spawn context (no fork of a threaded parent)."""
-    return ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1,
-                               mp_context=get_context("spawn"))
+    """The local backend: ``LocalExecutor``."""
+    return LocalExecutor(workers)
 
 
 class RayExecutor(Executor):

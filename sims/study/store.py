@@ -10,8 +10,10 @@ at any instant keeps every finished episode and no half-row.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
+import os
 import sqlite3
 import time
 from pathlib import Path
@@ -20,6 +22,9 @@ EXTRA_COLUMNS: dict[str, str] = {
     "status": "TEXT NOT NULL", "error": "TEXT", "finished_at": "REAL", "config": "TEXT",
     "step_region": "TEXT", "recording": "TEXT",
 }
+
+#: The first bytes of every SQLite 3 database file (an empty file is an empty database).
+SQLITE_HEADER = b"SQLite format 3\x00"
 
 
 def episode_id(config_json: str) -> str:
@@ -34,33 +39,38 @@ class StoreError(ValueError):
 class Store:
     """An SQLite results database: opened for one writer (the sweep's driver), or read-only.
 
-    Every problem with the file (not a database, a directory, not writable, no such table
-    when read-only) is a ``StoreError`` raised here, before any work is done.
+    Every problem with the file (a directory, not an SQLite file, no such file or table when
+    read-only, the file or its directory not writable otherwise) is a ``StoreError`` raised
+    here, before any work is done. A read-only store creates nothing: the writer leaves the
+    database in rollback-journal mode when it closes, so that readers need no ``-wal`` or
+    ``-shm`` file beside it.
     """
 
     def __init__(self, path: str | Path, columns: dict[str, str], table: str = "episodes",
                  readonly: bool = False) -> None:
         self.path = Path(path)
         self.table = table
+        self.readonly = readonly
         self.columns = {**columns, **EXTRA_COLUMNS}
-        if self.path.is_dir():
-            raise StoreError(f"--db: {str(path)!r} is a directory, expected a database file")
-        if readonly and not self.path.is_file():
-            raise StoreError(f"--db: no database at {str(path)!r}")
+        check_database(self.path, writable=not readonly)
+        self.db = None
         try:
             if readonly:
                 self.db = sqlite3.connect(f"{self.path.resolve().as_uri()}?mode=ro", uri=True)
-                present = self._present()
-                if not present:
-                    raise StoreError(f"--db: {str(path)!r} has no table {table!r}")
+                if not self._present():
+                    raise StoreError(f"--db: expected a results database with a table "
+                                     f"{table!r}, received {str(path)!r} (no such table)")
             else:
                 self.db = sqlite3.connect(self.path, timeout=30)
                 self._create()
-        except sqlite3.DatabaseError as e:
-            raise StoreError(f"--db: {str(path)!r} is not a writable SQLite results database "
-                             f"({e})" if not readonly else
-                             f"--db: {str(path)!r} is not an SQLite results database ({e})"
-                             ) from None
+        except (sqlite3.DatabaseError, StoreError) as e:
+            if self.db is not None:
+                self.db.close()
+            if isinstance(e, StoreError):
+                raise
+            what = "a writable SQLite results database" if not readonly else \
+                "an SQLite results database"
+            raise StoreError(f"--db: expected {what}, received {str(path)!r} ({e})") from None
 
     def _present(self) -> set[str]:
         return {r[1] for r in self.db.execute(f'PRAGMA table_info("{self.table}")')}
@@ -69,6 +79,11 @@ class Store:
         self.db.execute("PRAGMA journal_mode=WAL")
         self.db.execute("PRAGMA synchronous=NORMAL")
         cols = ", ".join(f'"{k}" {v}' for k, v in self.columns.items())
+        # The write lock is taken at open: a file SQLite could only open read-only (which it
+        # does without a word) is refused here rather than at the first finished episode.
+        # ``check_database``'s access test covers a database left in WAL mode, whose lock
+        # lives in the ``-shm`` file.
+        self.db.execute("BEGIN IMMEDIATE")
         self.db.execute(f'CREATE TABLE IF NOT EXISTS "{self.table}" '
                         f"(episode_id TEXT PRIMARY KEY, {cols})")
         present = self._present()
@@ -104,6 +119,11 @@ class Store:
         return self.db.execute(f'SELECT COUNT(*) FROM "{self.table}"').fetchone()[0]
 
     def close(self) -> None:
+        """Close; the writer first checkpoints the WAL and returns to rollback-journal mode
+        (left in WAL mode if another connection is open: SQLite then refuses the switch)."""
+        if not self.readonly:
+            with contextlib.suppress(sqlite3.Error):
+                self.db.execute("PRAGMA journal_mode=DELETE")
         self.db.close()
 
     def __enter__(self) -> Store:
@@ -111,6 +131,41 @@ class Store:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def check_database(path: str | Path, writable: bool) -> None:
+    """Raise ``StoreError`` unless ``path`` can be opened as a results database: an existing
+    SQLite file when read-only; else an SQLite file or a new one, writable, in a writable
+    directory (SQLite creates its journal beside the database). Nothing is created."""
+    p = Path(path)
+    name = str(path)
+    if p.is_dir():
+        raise StoreError(f"--db: expected a database file, received the directory {name!r}")
+    if p.exists():
+        try:
+            with open(p, "rb") as f:
+                head = f.read(len(SQLITE_HEADER))
+        except OSError as e:
+            raise StoreError(f"--db: expected a readable database file, received {name!r} "
+                             f"({e.strerror})") from None
+        if head and head != SQLITE_HEADER:
+            raise StoreError(f"--db: expected an SQLite results database, received {name!r} "
+                             "(not an SQLite file)")
+    elif not writable:
+        raise StoreError(f"--db: expected an existing results database, received {name!r} "
+                         "(no such file)")
+    if not writable:
+        return
+    if p.exists() and not os.access(p, os.R_OK | os.W_OK):
+        raise StoreError(f"--db: expected a writable database file, received the read-only "
+                         f"file {name!r}")
+    parent = p.parent
+    if not parent.is_dir():
+        raise StoreError(f"--db: expected a path in an existing directory, received {name!r} "
+                         f"(no directory {str(parent)!r})")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise StoreError(f"--db: expected a database in a writable directory, received "
+                         f"{name!r} (directory {str(parent)!r} is read-only)")
 
 
 def has_table(path: str | Path, table: str) -> bool:

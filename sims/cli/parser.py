@@ -1,0 +1,165 @@
+"""The ``crowdwalk`` command line's arguments: global options, one sub-parser per command."""
+
+from __future__ import annotations
+
+import argparse
+
+# Importing the models registers the humanoids' profiles ("talos") with the planner, so that
+# ``--profile`` lists them.
+import crowdwalk.models.profile  # noqa: F401
+from crowdwalk import __version__
+from crowdwalk.planner import PROFILES
+from crowdwalk.sims.study.grid import PRESETS
+
+DEFAULT_DB = "logs/study.sqlite"
+#: The port of rerun's web viewer (rerun's own default).
+WEB_VIEWER_PORT = 9090
+
+
+class BadInput(Exception):
+    """A user error: reported on one line, exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2
+        raise BadInput(f"{self.prog}: {message}")
+
+
+class _Help(argparse.ArgumentDefaultsHelpFormatter):
+    """Defaults in the help, except for flags and options whose absence means "not used"."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        if action.default is None or action.nargs == 0:
+            return action.help or ""
+        return super()._get_help_string(action)
+
+
+def _profiles() -> str:
+    return "{" + ",".join(sorted(PROFILES)) + "}"
+
+
+def _episode_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--M", type=int, default=4, help="planning period [samples] (1..N)")
+    p.add_argument("--Z", type=int, default=16, help="crowd size (0 = no crowd)")
+    p.add_argument("--seed", type=int, default=0, help="crowd and perception seed")
+    p.add_argument("--pos-unc", type=float, default=0.0, help="position uncertainty [m]")
+    p.add_argument("--vel-unc", type=float, default=0.0, help="velocity uncertainty [m/s]")
+    p.add_argument("--duration", type=float, default=20.0, help="episode length [s]")
+    p.add_argument("--phase", type=int, default=0,
+                   help="re-planning offset within the step [samples]")
+    p.add_argument("--profile", default=None, metavar=_profiles(),
+                   help="robot profile (default: paper; talos with --fullbody)")
+
+
+def _study_args(p: argparse.ArgumentParser, db_help: str) -> None:
+    p.add_argument("--db", default=DEFAULT_DB, help=db_help)
+
+
+def _executor_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--workers", type=int, default=None, help="worker processes [all cores]")
+    p.add_argument("--backend", default="local", choices=["local", "ray"], help="executor")
+    p.add_argument("--address", default=None, help="Ray cluster address (default: local)")
+    p.add_argument("--quiet", action="store_true", help="no progress (as crowdwalk -q)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="crowdwalk", formatter_class=_Help,
+                     description="Crowd-navigation MPC for humanoids: episodes, sweeps, "
+                                 "validation and reports.",
+                     epilog="Exit codes: 0 done, 1 an internal error or failed episodes, "
+                            "2 bad input, 130 interrupted, 143 terminated.")
+    parser.add_argument("--version", action="version", version=f"crowdwalk {__version__}")
+    parser.add_argument("-v", "--verbose", action="count", default=0,
+                        help="more diagnostics on stderr (-v: debug)")
+    parser.add_argument("-q", "--quiet", action="count", default=0, dest="quiet_global",
+                        help="fewer diagnostics (-q: warnings and errors only, no progress)")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    ep = sub.add_parser("episode", help="one episode (reduced model)", formatter_class=_Help)
+    _episode_args(ep)
+    ep.add_argument("--stop-at", type=float, default=None, help="stop walking at this time [s]")
+    ep.add_argument("--fullbody", action="store_true",
+                    help="walk the plans with Talos in MuJoCo (default profile: talos)")
+    ep.add_argument("--no-stabilizer", action="store_true",
+                    help="full body: no DCM feedback, the plan alone")
+    ep.add_argument("--kinematic", action="store_true",
+                    help="full body without physics: the IK on its own model")
+    ep.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    ep.add_argument("--trace", metavar="PATH.npz", help="write the per-sample trace")
+    ep.add_argument("--rerun", metavar="PATH.rrd", help="write a rerun recording")
+
+    vw = sub.add_parser("view", help="open a recording in the rerun viewer",
+                        formatter_class=_Help)
+    vw.add_argument("path", help="a .rrd recording")
+    vw.add_argument("--web", action="store_true",
+                    help="serve rerun's web viewer instead of opening a window (for a "
+                         "headless machine; open the printed address in a browser)")
+    vw.add_argument("--port", type=int, default=WEB_VIEWER_PORT,
+                    help="HTTP port of the web viewer")
+
+    sw = sub.add_parser("sweep", help="many episodes over a grid, into a results database",
+                        formatter_class=_Help)
+    sw.add_argument("--preset", default=None, metavar="{" + ",".join(sorted(PRESETS)) + "}",
+                    help="a grid by name")
+    sw.add_argument("--M", type=_int_list, default=None, help="planning periods, e.g. 1,4,8")
+    sw.add_argument("--Z", type=_int_list, default=None, help="crowd sizes, e.g. 8,16,32")
+    sw.add_argument("--pos-unc", type=_float_list, default=None,
+                    help="e.g. 0,0.15,0.3 [m] (default: 0)")
+    sw.add_argument("--vel-unc", type=_float_list, default=None,
+                    help="e.g. 0,0.05,0.1 [m/s] (default: 0)")
+    sw.add_argument("--phase", type=_int_list, default=None,
+                    help="re-planning offsets (default: 0)")
+    sw.add_argument("--crowds", type=int, default=None, help="crowds (seeds 0..crowds-1)")
+    sw.add_argument("--duration", type=float, default=None,
+                    help="episode length [s] (default: the preset's, else 20)")
+    sw.add_argument("--profile", default=None, metavar=_profiles(),
+                    help="robot profile (default: paper)")
+    _study_args(sw, "results database (created with its folder if missing)")
+    _executor_args(sw)
+    sw.add_argument("--rerun-every", type=int, default=None, metavar="K",
+                    help="record every K-th episode, and every one that collided")
+    sw.add_argument("--recordings", default="logs/recordings", help="folder for recordings")
+
+    va = sub.add_parser("validate", help="full-body re-runs of a sample of a study's episodes",
+                        formatter_class=_Help)
+    _study_args(va, "a study's results database")
+    va.add_argument("--sample", type=_sample, default=60, help="scenarios to re-run, or 'all'")
+    _executor_args(va)
+    va.add_argument("--recordings", default="logs/validate",
+                    help="folder for the traces of disagreements")
+
+    rp = sub.add_parser("report", help="tables and plots from a results database",
+                        formatter_class=_Help)
+    _study_args(rp, "a study's results database (opened read-only)")
+    rp.add_argument("--out", default=None, help="folder for Markdown, CSV and PNG files")
+
+    bench = sub.add_parser("bench", help="performance figures", formatter_class=_Help)
+    bench.add_argument("what", choices=["planner", "episode", "wbc", "fullbody"])
+    bench.add_argument("--repeats", type=int, default=None)
+    return parser
+
+
+def _list_of(cast, what: str):
+    def parse(text: str) -> list:
+        try:
+            return [cast(v) for v in text.split(",")]
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what} separated by commas, "
+                                             f"received {text!r}") from None
+    return parse
+
+
+_int_list = _list_of(int, "integers")
+_float_list = _list_of(float, "numbers")
+
+
+def _sample(text: str) -> int | None:
+    if text == "all":
+        return None
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1 or 'all', received {text!r}")
+    return value

@@ -1,0 +1,1 @@
+"""The ``crowdwalk`` command line and its benchmarks."""

@@ -1,0 +1,1 @@
+"""What episodes leave behind: atomic files, rerun recordings, snapshots."""

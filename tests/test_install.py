@@ -1,0 +1,66 @@
+"""The wheel: every module of the checkout, under ``crowdwalk``, and nothing else.
+
+The repository's root is the package (``setup.py`` maps ``crowdwalk`` to ``.``), so a
+packaging slip shows as a subpackage missing from the wheel (an editable install would still
+import it from the checkout) or as a root file shipped as a module (``crowdwalk/setup.py``).
+The wheel is built from a copy of the sources, so that neither the checkout's ``build/``
+(setuptools reuses it, with files of modules since deleted) nor its ``*.egg-info`` enter it
+or are rewritten. ``pip wheel --no-deps`` installs no dependency; its isolated build
+environment fetches setuptools from the index (or pip's cache).
+"""
+
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+FOLDERS = ("planner", "wbc", "models", "sims")  # the packages setup.py discovers
+ROOT_MODULES = ("__init__.py", "__main__.py")
+NOT_SOURCES = shutil.ignore_patterns(".git", ".venv*", "build", "dist", "*.egg-info",
+                                     "__pycache__", ".*_cache", ".hypothesis", "logs", "docs")
+
+
+def _sources(pattern: str) -> set[str]:
+    """``crowdwalk/...`` names of the checkout's files matching ``pattern`` in the folders."""
+    return {f"crowdwalk/{p.relative_to(ROOT).as_posix()}"
+            for folder in FOLDERS for p in (ROOT / folder).rglob(pattern)
+            if "__pycache__" not in p.parts}
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory) -> zipfile.ZipFile:
+    tmp = tmp_path_factory.mktemp("wheel")
+    src = tmp / "src"
+    shutil.copytree(ROOT, src, ignore=NOT_SOURCES)
+    out = tmp / "dist"
+    build = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q",
+                            "-w", str(out), str(src)], capture_output=True, text=True,
+                           timeout=300)
+    assert build.returncode == 0, build.stderr
+    (path,) = out.glob("crowdwalk-*.whl")
+    with zipfile.ZipFile(path) as z:
+        yield z
+
+
+def test_the_wheel_has_every_package(wheel) -> None:
+    names = set(wheel.namelist())
+    packages = _sources("__init__.py") | {"crowdwalk/__init__.py"}
+    assert {"crowdwalk/wbc/tasks/__init__.py", "crowdwalk/sims/body/__init__.py"} <= packages
+    assert packages <= names, sorted(packages - names)
+
+
+def test_the_wheel_has_every_module_and_no_other_file(wheel) -> None:
+    modules = {n for n in wheel.namelist() if not n.startswith("crowdwalk-")}
+    expected = _sources("*.py") | {f"crowdwalk/{m}" for m in ROOT_MODULES}
+    assert "crowdwalk/setup.py" not in modules
+    assert modules == expected, (sorted(modules - expected), sorted(expected - modules))
+
+
+def test_the_wheel_declares_the_command(wheel) -> None:
+    (entry_points,) = [n for n in wheel.namelist() if n.endswith(".dist-info/entry_points.txt")]
+    text = wheel.read(entry_points).decode()
+    assert "crowdwalk = crowdwalk.sims.cli.main:main" in text

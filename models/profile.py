@@ -36,7 +36,7 @@ import pinocchio as pin
 from crowdwalk.models.description import TALOS, RobotDescription
 from crowdwalk.models.pinocchio_model import load
 from crowdwalk.models.posture import walking_posture
-from crowdwalk.planner.params import RobotProfile, StepRegion, register_profile
+from crowdwalk.planner.params import RobotProfile, StepRegion
 
 SOLE_MARGIN_M = (0.04, 0.03)
 TERMINAL_COP_HALF_M = (0.02, 0.02)
@@ -73,7 +73,6 @@ def derived_profile(desc: RobotDescription = TALOS) -> RobotProfile:
 
 
 def talos_profile() -> RobotProfile:
+    """The "talos" profile (declared to the planner in pyproject.toml's entry points)."""
     return derived_profile(TALOS)
 
-
-register_profile("talos", talos_profile)

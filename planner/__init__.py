@@ -11,6 +11,7 @@ from crowdwalk.planner.params import (
     RobotProfile,
     StepRegion,
     profile,
+    profile_names,
     register_profile,
 )
 from crowdwalk.planner.plan import FootstepTiming, Plan
@@ -33,5 +34,6 @@ __all__ = [
     "StepRegion",
     "WalkingMpc",
     "profile",
+    "profile_names",
     "register_profile",
 ]

@@ -7,6 +7,7 @@ all values are in the parameter table at the end of docs/method.md.
 
 from __future__ import annotations
 
+import importlib.metadata
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -192,10 +193,13 @@ class MpcSettings:
 
 PAPER = RobotProfile()
 
-#: Profiles by name: a profile, or a function that derives it (computed once, on first use).
-#: The planner knows no robot: a humanoid's profile is registered by the module that derives
-#: it from the robot's model (``crowdwalk.models.profile`` registers "talos").
+#: Profiles registered at run time, by name: a profile, or a function that derives it
+#: (called once, on first use).
 PROFILES: dict[str, RobotProfile | Callable[[], RobotProfile]] = {"paper": PAPER}
+#: The planner knows no robot. A package that derives a robot's profile declares it under
+#: this entry-point group (crowdwalk's own: "talos", from ``crowdwalk.models.profile``), and
+#: ``profile`` loads it on first use.
+ENTRY_POINTS = "crowdwalk.profiles"
 
 
 def register_profile(name: str, entry: RobotProfile | Callable[[], RobotProfile]) -> None:
@@ -204,14 +208,24 @@ def register_profile(name: str, entry: RobotProfile | Callable[[], RobotProfile]
     PROFILES[name] = entry
 
 
+def _declared() -> dict[str, importlib.metadata.EntryPoint]:
+    return {ep.name: ep for ep in importlib.metadata.entry_points(group=ENTRY_POINTS)}
+
+
+def profile_names() -> list[str]:
+    """Every profile name: registered or declared by an installed package."""
+    return sorted(set(PROFILES) | set(_declared()))
+
+
 def profile(name: str) -> RobotProfile:
     """The robot profile called ``name``; a ``ValueError`` lists the known ones."""
-    try:
-        entry = PROFILES[name]
-    except KeyError:
-        raise ValueError(
-            f"profile: expected one of {sorted(PROFILES)}, received {name!r}"
-        ) from None
+    entry = PROFILES.get(name)
+    if entry is None:
+        declared = _declared().get(name)
+        if declared is None:
+            raise ValueError(f"profile: expected one of {profile_names()}, received {name!r}")
+        entry = declared.load()
     if callable(entry):
-        entry = PROFILES[name] = entry()
+        entry = entry()
+    PROFILES[name] = entry
     return entry

@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from crowdwalk import __version__
-from crowdwalk.planner import PROFILES
+from crowdwalk.planner import profile_names
 from crowdwalk.sims.cli import main as cli
 from crowdwalk.sims.study import sweep as study_sweep
 from crowdwalk.sims.study.grid import Grid
@@ -311,10 +311,10 @@ def test_help_shows_defaults_and_choices(capsys) -> None:
     code, out, _ = _run(capsys, ["sweep", "--help"])
     assert code == 0
     assert "(default: logs/study.sqlite)" in out and "{local,ray}" in out
-    assert "{" + ",".join(sorted(PROFILES)) + "}" in out and "{paper,smoke}" in out
+    assert "{" + ",".join(profile_names()) + "}" in out and "{paper,smoke}" in out
     code, out, _ = _run(capsys, ["episode", "--help"])
     assert code == 0 and "(default: 20.0)" in out and "(default: 4)" in out
-    assert "talos" in PROFILES and "{paper,talos}" in out
+    assert "talos" in profile_names() and "{paper,talos}" in out
 
 
 def test_version(capsys) -> None:

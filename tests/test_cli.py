@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from crowdwalk import __version__
-from crowdwalk.planner import PROFILES
+from crowdwalk.planner import profile_names
 from crowdwalk.sims.cli.main import main
 
 TIMING = {"wall_s", "replan_ms_median", "replan_ms_max"}
@@ -95,7 +95,7 @@ def test_crowd_free_walk_summary(capsys) -> None:
         (["--vel-unc", "nan"],
          "crowdwalk episode: --vel-unc: expected a finite number >= 0 [m/s], received nan"),
         (["--profile", "hrp4"],
-         f"crowdwalk episode: --profile: expected one of {sorted(PROFILES)}, received 'hrp4'"),
+         f"crowdwalk episode: --profile: expected one of {profile_names()}, received 'hrp4'"),
         (["--M", "x"], "crowdwalk episode: argument --M: invalid int value: 'x'"),
         (["--duration", "0"], "crowdwalk episode: --duration: expected a finite number of "
          "seconds >= one sample (0.1 s), received 0.0"),

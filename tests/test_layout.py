@@ -4,6 +4,8 @@ lines. Checked on the source with ``ast``, independently of how Python resolves 
 from __future__ import annotations
 
 import ast
+import subprocess
+import sys
 from graphlib import CycleError, TopologicalSorter
 from pathlib import Path
 
@@ -109,3 +111,15 @@ def test_no_module_past_400_lines() -> None:
     long = {name: n for name, path in MODULES.items()
             if (n := len(path.read_text().splitlines())) > MAX_LINES}
     assert long == {}
+
+
+def test_a_robot_profile_is_found_by_name_without_importing_the_models_first() -> None:
+    """The planner imports no robot model; "talos" is declared as an entry point and loaded
+    from ``crowdwalk.models.profile`` when asked for."""
+    code = ("import sys; from crowdwalk.planner import profile, profile_names; "
+            "assert not any(m.startswith('crowdwalk.models') for m in sys.modules); "
+            "assert profile_names() == ['paper', 'talos'], profile_names(); "
+            "print(profile('talos').com_height_m)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert float(out) == pytest.approx(0.87)

@@ -4,11 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-# Importing the models registers the humanoids' profiles ("talos") with the planner, so that
-# ``--profile`` lists them.
-import crowdwalk.models.profile  # noqa: F401
 from crowdwalk import __version__
-from crowdwalk.planner import PROFILES
+from crowdwalk.planner import profile_names
 from crowdwalk.sims.study.grid import PRESETS
 
 DEFAULT_DB = "logs/study.sqlite"
@@ -35,7 +32,7 @@ class _Help(argparse.ArgumentDefaultsHelpFormatter):
 
 
 def _profiles() -> str:
-    return "{" + ",".join(sorted(PROFILES)) + "}"
+    return "{" + ",".join(profile_names()) + "}"
 
 
 def _episode_args(p: argparse.ArgumentParser) -> None:

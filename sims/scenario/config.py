@@ -18,8 +18,6 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-# Importing the models registers the humanoids' profiles ("talos") with the planner.
-import crowdwalk.models.profile  # noqa: F401
 from crowdwalk import planner
 from crowdwalk.planner import MpcSettings, RobotProfile
 from crowdwalk.planner.params import require
@@ -30,7 +28,7 @@ from crowdwalk.sims.scenario.crowd import Crowd, CrowdSettings, make_crowd
 class EpisodeConfig:
     """One episode's scenario. Field names are those of the command line and the summary.
 
-    ``profile`` is a registered profile's name (``crowdwalk.planner.PROFILES``) or a
+    ``profile`` is a profile's name (``crowdwalk.planner.profile_names()``) or a
     ``RobotProfile`` of your own.
     """
 

@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from crowdwalk.sims.study.validate import disagreement, stratified_sample
+from crowdwalk.sims.study.validate import SIGMA0_KIND, disagreement, stratified_sample
 
 
 def _cli(*args):
@@ -86,6 +86,14 @@ def test_stratified_sample_spans_the_strata() -> None:
      "on one sole when touched, then fell"),
     ({"collided": 1, "fell": 0, "diverged": 0, "pedestrian_contact_time": 6.0,
       "standing_at_contact": 0}, None),
+    ({"collided": 0, "fell": 0, "diverged": 0, "pedestrian_contact_time": None,
+      "body_within_sigma0_time": 7.3}, SIGMA0_KIND),
+    ({"collided": 1, "collision_time": 8.0, "fell": 0, "diverged": 0,
+      "pedestrian_contact_time": 9.0, "body_within_sigma0_time": 7.3}, SIGMA0_KIND),
+    ({"collided": 1, "collision_time": 8.0, "fell": 0, "diverged": 0,
+      "pedestrian_contact_time": 9.0, "body_within_sigma0_time": 8.2}, None),
+    ({"collided": 0, "fell": 1, "diverged": 0, "fall_time": 5.0,
+      "pedestrian_contact_time": None, "body_within_sigma0_time": 4.0}, "fell on its own"),
 ])
 def test_disagreement_kinds(row: dict, kind: str | None) -> None:
     assert disagreement(row) == kind

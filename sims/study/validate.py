@@ -33,6 +33,7 @@ SAMPLE_SEED = 20190704
 FULLBODY_COLUMNS: dict[str, str] = {**EpisodeSummary.columns(body=True),
                                     "study_profile": "TEXT", "study_collided": "INTEGER"}
 SCENARIO = ("M", "Z", "seed", "pos_unc", "vel_unc", "phase", "duration")
+SIGMA0_KIND = "CoM within sigma0 of a person where the plan kept it"
 
 
 def stratified_sample(rows: list[dict], size: int | None, seed: int = SAMPLE_SEED) -> list[dict]:
@@ -95,11 +96,14 @@ def disagreement(row: dict) -> str | None:
     touched; it disagrees with a fall before any contact (the reduced model said "balanced"):
     before its collision instant, or after it without a contact (the body standing on, or
     walking a later plan once the people have passed), and with a fall after a contact that
-    found the body on one sole (already tipping, the other foot in the air).
+    found the body on one sole (already tipping, the other foot in the air). Last, the body's
+    measured CoM must keep sigma0 from every person wherever the reduced plan did: before the
+    reduced collision, or throughout a collision-free episode.
     """
     contact = row["pedestrian_contact_time"] is not None
     fell = bool(row["fell"]) or bool(row["diverged"])
     after_contact = fell and contact and (row["fall_time"] or 0) >= row["pedestrian_contact_time"]
+    near = row.get("body_within_sigma0_time")
     if not row["collided"]:
         if after_contact:
             return "fell after a pedestrian contact"
@@ -107,6 +111,8 @@ def disagreement(row: dict) -> str | None:
             return "fell on its own"
         if contact:
             return "contact while the reduced model said collision-free"
+        if near is not None:
+            return SIGMA0_KIND
         return None
     if fell and not after_contact:
         stop = row.get("collision_time")
@@ -115,6 +121,8 @@ def disagreement(row: dict) -> str | None:
         return "fell on its own"
     if after_contact and row.get("standing_at_contact") == 0:
         return "on one sole when touched, then fell"
+    if near is not None and near < row["collision_time"]:
+        return SIGMA0_KIND
     return None
 
 
@@ -152,17 +160,16 @@ def agreement_report(db: str | Path) -> str:
         c = cells[(r["M"], r["Z"])]
         c[0] += 1
         safe = not r["collided"]
-        body_ok = not r["fell"] and not r["diverged"] and r["pedestrian_contact_time"] is None
-        c[1] += safe
-        c[2] += safe and body_ok
         kind = disagreement(r)
+        c[1] += safe
+        c[2] += safe and kind is None
         if kind is not None:
             listed.append((r, kind))
     zs = sorted({k[1] for k in cells})
     lines = ["## Full-body validation (talos profile)", "",
              "Per cell: episodes whose reduced verdict was collision-free and balanced, and how "
-             "many of those the body walked with no fall and no pedestrian contact (of all the "
-             "validated episodes of the cell).", "",
+             "many of those the body walked with no fall, no pedestrian contact and its CoM "
+             "sigma0 from everyone (of all the validated episodes of the cell).", "",
              "| M | " + " | ".join(f"Z = {z}" for z in zs) + " |",
              "|" + " --- |" * (len(zs) + 1)]
     for m in sorted({k[0] for k in cells}):

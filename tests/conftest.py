@@ -6,7 +6,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from crowdwalk.models.description import TALOS
+from crowdwalk.models.pinocchio_model import load
+from crowdwalk.models.posture import walking_posture
+from crowdwalk.models.profile import talos_profile
 from crowdwalk.planner import LEFT, RIGHT, Navigator, Plan, WalkingMpc, profile
+from crowdwalk.sims.study import sweep as study_sweep
 
 TOL = 1e-6
 
@@ -14,6 +19,32 @@ TOL = 1e-6
 @pytest.fixture
 def mpc() -> WalkingMpc:
     return WalkingMpc(profile("paper"))
+
+
+@pytest.fixture
+def seed_1_fails(monkeypatch):
+    """The sweep's episodes of seed 1 raise; returns the real ``run_episode``."""
+    real = study_sweep.run_episode
+
+    def flaky(config, **kwargs):
+        if config.seed == 1:
+            raise RuntimeError("solver exploded")
+        return real(config, **kwargs)
+
+    monkeypatch.setattr(study_sweep, "run_episode", flaky)
+    return real
+
+
+@pytest.fixture(scope="module")
+def robot():
+    """Talos's Pinocchio model."""
+    return load(TALOS)
+
+
+@pytest.fixture(scope="module")
+def q_walk(robot):
+    """Talos's walking posture at the talos profile's CoM height."""
+    return walking_posture(robot, talos_profile().com_height_m)
 
 
 def walk(mpc: WalkingMpc, samples: int, period: int = 1, reference=(0.5, 0.0),

@@ -19,7 +19,6 @@ import pytest
 from crowdwalk import __version__
 from crowdwalk.planner import profile_names
 from crowdwalk.sims.cli import main as cli
-from crowdwalk.sims.study import sweep as study_sweep
 from crowdwalk.sims.study.grid import Grid
 from crowdwalk.sims.study.jobs import run_jobs
 from crowdwalk.sims.study.progress import Progress
@@ -245,15 +244,8 @@ def test_db_folder_that_cannot_be_created(tmp_path, capsys, monkeypatch) -> None
 
 
 def test_failed_episodes_exit_1_listed_on_stderr_and_in_the_report(tmp_path, capsys,
-                                                                   monkeypatch) -> None:
-    real = study_sweep.run_episode
-
-    def flaky(config, **kwargs):
-        if config.seed == 1:
-            raise RuntimeError("solver exploded")
-        return real(config, **kwargs)
-
-    monkeypatch.setattr(study_sweep, "run_episode", flaky)
+                                                                   monkeypatch,
+                                                                   seed_1_fails) -> None:
     monkeypatch.setattr(cli, "executor_factory", _threads)
     db = tmp_path / "f.sqlite"
     code, out, err = _run(capsys, ["-q", "sweep", "--M", "4", "--Z", "0", "--crowds", "3",

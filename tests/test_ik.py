@@ -4,25 +4,11 @@ proxsuite's, with the KKT conditions of the box QP checked on both."""
 import numpy as np
 import pinocchio as pin
 import proxsuite
-import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from crowdwalk.models.description import TALOS
-from crowdwalk.models.pinocchio_model import load
-from crowdwalk.models.posture import LIMIT_MARGIN_RAD, walking_posture
-from crowdwalk.models.profile import talos_profile
+from crowdwalk.models.posture import LIMIT_MARGIN_RAD
 from crowdwalk.wbc.ik import DifferentialIk, IkQp, IkSettings, polish
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load(TALOS)
-
-
-@pytest.fixture(scope="module")
-def q_walk(robot):
-    return walking_posture(robot, talos_profile().com_height_m)
 
 
 def _perturbed(robot, q_walk, rng: np.random.Generator, at_limits: int = 0):

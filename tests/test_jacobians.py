@@ -23,10 +23,6 @@ import pinocchio as pin
 import pytest
 
 import crowdwalk.wbc.tasks as tasks_package
-from crowdwalk.models.description import TALOS
-from crowdwalk.models.pinocchio_model import load
-from crowdwalk.models.posture import walking_posture
-from crowdwalk.models.profile import talos_profile
 from crowdwalk.wbc.ik import DifferentialIk
 from crowdwalk.wbc.tasks import Task
 
@@ -34,16 +30,6 @@ EPS = 1e-6
 RTOL = 1e-6
 DIRECTIONS = 6  # random tangent directions per configuration
 SEEDS = range(5)
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load(TALOS)
-
-
-@pytest.fixture(scope="module")
-def q_walk(robot):
-    return walking_posture(robot, talos_profile().com_height_m)
 
 
 def _anywhere(robot, q_walk, rng: np.random.Generator) -> np.ndarray:

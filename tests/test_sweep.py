@@ -145,15 +145,8 @@ def test_ray_backend_gives_the_same_rows(tmp_path, reference) -> None:
     assert (tmp_path / ".ray" / "auth_token").exists()  # Ray's files stayed in the test's HOME
 
 
-def test_a_failing_episode_is_recorded_and_the_sweep_goes_on(tmp_path, monkeypatch) -> None:
-    real = study_sweep.run_episode
-
-    def flaky(config, **kwargs):
-        if config.seed == 1:
-            raise RuntimeError("solver exploded")
-        return real(config, **kwargs)
-
-    monkeypatch.setattr(study_sweep, "run_episode", flaky)
+def test_a_failing_episode_is_recorded_and_the_sweep_goes_on(tmp_path, monkeypatch,
+                                                              seed_1_fails) -> None:
     grid = Grid(M=[4], Z=[8], pos_unc=[0.0], vel_unc=[0.0], phase=[0], crowds=3, duration=3.0)
     db = tmp_path / "f.sqlite"
     out = run_sweep(grid.configs(), db, lambda: ThreadPoolExecutor(2), batch_size=1, quiet=True)
@@ -163,7 +156,7 @@ def test_a_failing_episode_is_recorded_and_the_sweep_goes_on(tmp_path, monkeypat
         assert len(failed) == 1 and failed[0]["seed"] == 1
         assert failed[0]["error"].startswith("RuntimeError: solver exploded")
         assert len(store.rows("done")) == 2
-    monkeypatch.setattr(study_sweep, "run_episode", real)  # a resume retries the failed one
+    monkeypatch.setattr(study_sweep, "run_episode", seed_1_fails)  # a resume retries it
     out = run_sweep(grid.configs(), db, lambda: ThreadPoolExecutor(2), quiet=True)
     assert out.ran == 1 and out.failed == 0 and out.rows == 3
 

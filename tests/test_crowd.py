@@ -181,7 +181,9 @@ def test_same_seed_same_crowd_for_every_setting() -> None:
     assert not np.allclose(a.positions_m, c.positions_m)
 
 
-def test_crowd_follows_the_protocol() -> None:
+def test_crowd_area_and_velocities() -> None:
+    """The crowd of docs/method.md, section 7: a 10 x 8 m box 4 m ahead, walking at the
+    robot at 0.5 m/s with lateral speeds up to 0.2 m/s."""
     crowd = make_crowd(2000, np.random.default_rng(0))
     x, y = crowd.positions_m.T
     assert 4.0 <= x.min() and x.max() <= 14.0 and -4.0 <= y.min() and y.max() <= 4.0

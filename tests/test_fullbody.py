@@ -146,15 +146,14 @@ def test_where_the_reduced_model_stops_the_humanoid_stands_until_touched() -> No
                                         (83, 4), (28, 1)])
 def test_where_the_reduced_model_stops_the_humanoid_stands_until_the_contact(
         seed: int, M: int) -> None:
-    """Z = 16: stops that ended in a fall before any contact with the CoP rectangle 2 cm /
-    1 cm inside the soles (seeds 7 and 8, M 4), or 3 cm / 2 cm (seeds 58, M 4, and 28, M 1),
-    or after a contact that found the body on one sole (seed 13, M 4); the "talos" profile
-    has 4 cm / 3 cm. Seeds 7 and 35 (M 4) are landing errors: the last footstep landed 5 cm
-    off the plan's, and before the capture point was shifted into the real stance sole the
-    body rolled over that sole's edge (seed 7 touched on one sole, seed 35 falling before
-    any contact). Seeds 15 and 83 (M 4) were touched while the free foot was still being set
-    down beside the stance foot, at the support's nominal end; it now lands 0.4 s after its
-    lift-off. The body stops, and falls only once a pedestrian has walked into it."""
+    """Z = 16, stops that depend on the choices of docs/results/validation.md: seeds 7 and 8
+    (M 4) fall before any contact with a CoP rectangle 2 cm / 1 cm inside the soles, seeds 58
+    (M 4) and 28 (M 1) with 3 cm / 2 cm, and seed 13 (M 4) is then touched on one sole (the
+    "talos" profile has 4 cm / 3 cm); seeds 7 and 35 (M 4) land their last footstep 5 cm off
+    the plan's and roll over the real sole's edge without the capture shift; seeds 15 and 83
+    (M 4) are touched with the free foot still in the air when it is set down at the
+    support's nominal end instead of 0.4 s after its lift-off. The body stops, and falls only
+    once a pedestrian has walked into it."""
     config = EpisodeConfig(M=M, Z=16, seed=seed, profile="talos")
     s = run_episode(config, body=full_body(config)).summary.to_dict()
     assert s["collided"] and s["at_rest_at_collision"]

@@ -23,6 +23,7 @@ from crowdwalk.planner import Navigator, Obstacles, ReplanRecord, WalkingMpc
 from crowdwalk.planner.qp import QpBackend
 from crowdwalk.sims.body.base import Body, BodyFactory
 from crowdwalk.sims.episode.collision import CollisionWatch
+from crowdwalk.sims.episode.metrics import crowd_metrics
 from crowdwalk.sims.episode.results import EpisodeSummary, ReducedVerdict
 from crowdwalk.sims.scenario.config import EpisodeConfig, scenario_rngs
 from crowdwalk.sims.scenario.crowd import Crowd, make_crowd
@@ -149,13 +150,15 @@ def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
         "config": np.array(config.to_json()),
     }
     reduced = _reduced_verdict(watch, records, trace)
+    metrics = crowd_metrics(trace, np.asarray(settings.reference_velocity_mps, dtype=float),
+                            omega, dt)
     verdict = None
     if walker is not None:
         walk_s = time.perf_counter() - wall_start - setup_s
         verdict = replace(walker.verdict(walk_s), setup_s=setup_s)
         trace.update(walker.trace(rows))
-    summary = EpisodeSummary(config, reduced, verdict, time.perf_counter() - wall_start,
-                             __version__)
+    summary = EpisodeSummary(config, reduced, metrics, verdict,
+                             time.perf_counter() - wall_start, __version__)
     return EpisodeResult(summary, trace, records, walker)
 
 

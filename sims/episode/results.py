@@ -15,6 +15,7 @@ import types
 import typing
 from dataclasses import dataclass
 
+from crowdwalk.sims.episode.metrics import CrowdMetrics
 from crowdwalk.sims.scenario.config import EpisodeConfig
 
 _SQL = {bool: "INTEGER", int: "INTEGER", float: "REAL", str: "TEXT"}
@@ -118,14 +119,16 @@ class EpisodeSummary:
 
     config: EpisodeConfig
     reduced: ReducedVerdict
+    metrics: CrowdMetrics  # of the reduced model's walk
     body: BodyVerdict | None
     wall_s: float  # the whole episode, building the body included [s]
     version: str
 
     def to_dict(self) -> dict:
-        """One flat JSON-ready mapping: scenario, reduced verdict, body verdict, cost. Floats
-        that are not finite become None (JSON has no infinity)."""
-        out = {**scenario_fields(self.config), **dataclasses.asdict(self.reduced)}
+        """One flat JSON-ready mapping: scenario, reduced verdict, metrics, body verdict, cost.
+        Floats that are not finite become None (JSON has no infinity)."""
+        out = {**scenario_fields(self.config), **dataclasses.asdict(self.reduced),
+               **dataclasses.asdict(self.metrics)}
         if self.body is not None:
             out.update(dataclasses.asdict(self.body))
         out.update(wall_s=self.wall_s, version=self.version)
@@ -138,7 +141,8 @@ class EpisodeSummary:
     def columns(body: bool) -> dict[str, str]:
         """The store's columns of a summary, with or without the body's verdict."""
         body_columns = columns(BodyVerdict) if body else {}
-        return {**SCENARIO_COLUMNS, **columns(ReducedVerdict), **body_columns, **RUN_COLUMNS}
+        return {**SCENARIO_COLUMNS, **columns(ReducedVerdict), **columns(CrowdMetrics),
+                **body_columns, **RUN_COLUMNS}
 
 
 def _json_value(v):

@@ -15,20 +15,10 @@ from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
 
+from crowdwalk.sims.study.stats import mcnemar_exact, wilson
 from crowdwalk.sims.study.store import Store
 from crowdwalk.sims.study.sweep import STUDY_COLUMNS
 from crowdwalk.sims.study.validate import agreement_report
-
-
-def wilson(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
-    """95 % Wilson score interval of a proportion k / n."""
-    if n == 0:
-        return (float("nan"), float("nan"))
-    p = k / n
-    denom = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return (max(0.0, centre - half), min(1.0, centre + half))
 
 
 @dataclass(frozen=True)
@@ -91,6 +81,67 @@ def paired(rows: list[dict], m_a: int = 1, m_b: int = 8) -> dict:
     return dict(out)
 
 
+def _paired_m_lines(rows: list[dict]) -> list[str]:
+    """Every pair of planning periods on the same scenarios, with McNemar's exact test."""
+    ms = sorted({r["M"] for r in rows})
+    pairs = [(a, b) for i, a in enumerate(ms) for b in ms[i + 1:]]
+    if not pairs:
+        return []
+    lines = ["### Planning periods compared on the same scenarios", "",
+             "Pairs of episodes that differ only in M; discordant pairs: one collided, the "
+             "other not; McNemar's exact test of the hypothesis that either way is as likely.",
+             "", "| M a | M b | pairs | only a avoided | only b avoided | McNemar p |",
+             "| --- | --- | --- | --- | --- | --- |"]
+    for m_a, m_b in pairs:
+        c = paired(rows, m_a, m_b).get("all")
+        if c:
+            p_value = mcnemar_exact(c["a_only_avoided"], c["b_only_avoided"])
+            lines.append(f"| {m_a} | {m_b} | {c['pairs']} | {c['a_only_avoided']} | "
+                         f"{c['b_only_avoided']} | {p_value:.2g} |")
+    return [*lines, ""]
+
+
+#: The crowd-navigation metrics of the report: column name, title, format.
+METRICS = (("progress_ratio", "progress [-]", "{:.2f}"),
+           ("crowd_passed", "crowd passed", "{:.1%}"),
+           ("path_length_m", "path [m]", "{:.2f}"),
+           ("time_stopped_s", "stopped [s]", "{:.2f}"),
+           ("time_in_personal_space_s", "in personal space [s]", "{:.2f}"),
+           ("com_jerk_rms_mps3", "CoM jerk RMS [m/s^3]", "{:.1f}"))
+
+
+def _metrics_lines(rows: list[dict]) -> list[str]:
+    """Means of the crowd-navigation metrics per M and Z, and quantiles of the minimum
+    distance (docs/method.md defines them)."""
+    have = [r for r in rows if r.get("path_length_m") is not None]
+    if not have:
+        return []
+    lines = ["### Crowd-navigation metrics", "",
+             "Means per episode (crowd passed: the share of episodes); minimum CoM-to-person "
+             "distance: 5th percentile / median [m].", "",
+             "| M | Z | " + " | ".join(title for _, title, _ in METRICS)
+             + " | min distance |",
+             "|" + " --- |" * (len(METRICS) + 3)]
+    groups: dict[tuple, list[dict]] = defaultdict(list)
+    for r in have:
+        groups[(r["M"], r["Z"])].append(r)
+    for (m, z), members in sorted(groups.items()):
+        cells = [fmt.format(sum(float(r[k]) for r in members) / len(members))
+                 for k, _, fmt in METRICS]
+        dist = sorted(r["min_distance"] for r in members if r["min_distance"] is not None)
+        q = (f"{_quantile(dist, 0.05):.2f} / {_quantile(dist, 0.5):.2f}" if dist else "-")
+        lines.append(f"| {m} | {z} | " + " | ".join(cells) + f" | {q} |")
+    return [*lines, ""]
+
+
+def _quantile(sorted_values: list[float], q: float) -> float:
+    """The ``q`` quantile of sorted values, linearly interpolated."""
+    pos = q * (len(sorted_values) - 1)
+    lo = math.floor(pos)
+    hi = min(lo + 1, len(sorted_values) - 1)
+    return sorted_values[lo] + (pos - lo) * (sorted_values[hi] - sorted_values[lo])
+
+
 def _fmt_unc(pair: tuple[float, float]) -> str:
     return f"({pair[0]:g} m, {pair[1]:g} m/s)"
 
@@ -134,14 +185,17 @@ def build_report(rows: list[dict]) -> tuple[str, dict]:
                        "uncertainty", _fmt_unc, lambda m: f"M = {m}")
     if pairs:
         lines += ["### Paired crowds: M = 1 against M = 8", "",
-                  "| crowd | pairs | only M = 1 avoided | only M = 8 avoided |",
-                  "| --- | --- | --- | --- |"]
+                  "| crowd | pairs | only M = 1 avoided | only M = 8 avoided | McNemar p |",
+                  "| --- | --- | --- | --- | --- |"]
         for group in sorted(pairs, key=lambda g: (g == "all", 0 if g == "all" else g)):
             c = pairs[group]
             label = "all" if group == "all" else f"Z = {group}"
+            p_value = mcnemar_exact(c["a_only_avoided"], c["b_only_avoided"])
             lines.append(f"| {label} | {c['pairs']} | {c['a_only_avoided']} | "
-                         f"{c['b_only_avoided']} |")
+                         f"{c['b_only_avoided']} | {p_value:.2g} |")
         lines.append("")
+    lines += _paired_m_lines(rows)
+    lines += _metrics_lines(rows)
     return "\n".join(lines), {"A": a, "B": b, "paired": pairs}
 
 

@@ -31,7 +31,7 @@ from crowdwalk.sims.output.files import check_writable, write_npz
 from crowdwalk.sims.output.recording import EpisodeRecorder, write
 from crowdwalk.sims.scenario.config import EpisodeConfig
 from crowdwalk.sims.study.executors import executor_factory
-from crowdwalk.sims.study.grid import Grid, grid_from_preset
+from crowdwalk.sims.study.grid import Grid, grid_from_preset, seed_range
 from crowdwalk.sims.study.jobs import RunCounts
 from crowdwalk.sims.study.report import write_report
 from crowdwalk.sims.study.store import Store, StoreError, check_database
@@ -122,13 +122,18 @@ def _grid(args: argparse.Namespace) -> Grid:
     explicit = {"M": args.M, "Z": args.Z, "pos_unc": args.pos_unc, "vel_unc": args.vel_unc,
                 "phase": args.phase, "crowds": args.crowds, "duration": args.duration,
                 "profile": args.profile}
+    if args.seeds is not None:
+        if args.crowds is not None:
+            raise ValueError("--seeds: expected either --seeds or --crowds, received both")
+        seeds = seed_range(args.seeds)
+        explicit.update(crowds=len(seeds), first_seed=seeds.start)
     if args.preset:
         return grid_from_preset(args.preset, **explicit)
     missing = [f"--{k.replace('_', '-')}" for k in ("M", "Z", "crowds") if explicit[k] is None]
     if missing:
         raise ValueError(f"expected --preset or explicit lists; missing {', '.join(missing)}")
     defaults = {"pos_unc": [0.0], "vel_unc": [0.0], "phase": [0], "duration": 20.0,
-                "profile": "paper"}
+                "profile": "paper", "first_seed": 0}
     return Grid(**{k: v if v is not None else defaults[k] for k, v in explicit.items()})
 
 
@@ -234,7 +239,7 @@ def _as_option(message: str) -> str:
     head, _, rest = message.partition(":")
     head = head.replace("_", "-")
     if head in {"M", "Z", "seed", "pos-unc", "vel-unc", "duration", "phase", "profile",
-                "crowds", "preset", "stop-at"}:
+                "crowds", "preset", "stop-at", "seeds"}:
         return f"--{head}:{rest}"
     return message
 

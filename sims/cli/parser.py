@@ -107,6 +107,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--phase", type=_int_list, default=None,
                     help="re-planning offsets (default: 0)")
     sw.add_argument("--crowds", type=int, default=None, help="crowds (seeds 0..crowds-1)")
+    sw.add_argument("--seeds", default=None, metavar="A:B",
+                    help="fresh crowds instead: the seeds A to B-1 (not with --crowds)")
     sw.add_argument("--duration", type=float, default=None,
                     help="episode length [s] (default: the preset's, else 20)")
     sw.add_argument("--profile", default=None, metavar=_profiles(),

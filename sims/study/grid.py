@@ -1,5 +1,6 @@
 """Grids of episodes: every combination of planning periods, crowd sizes, uncertainties and
-phases over the crowds (seeds) 0..crowds-1, which every combination shares."""
+phases over the crowds (seeds) ``first_seed .. first_seed + crowds - 1``, which every
+combination shares."""
 
 from __future__ import annotations
 
@@ -28,10 +29,14 @@ class Grid:
     crowds: int
     duration: float = 20.0
     profile: str = "paper"
+    #: The first crowd's seed: a grid of fresh crowds starts past the seeds already studied.
+    first_seed: int = 0
 
     def __post_init__(self) -> None:
         if self.crowds < 1:
             raise ValueError(f"crowds: expected an integer >= 1, received {self.crowds!r}")
+        if self.first_seed < 0:
+            raise ValueError(f"seeds: expected seeds >= 0, received {self.first_seed!r}")
         for name in ("M", "Z", "pos_unc", "vel_unc", "phase"):
             if not getattr(self, name):
                 raise ValueError(f"{name}: expected a non-empty list")
@@ -43,8 +48,26 @@ class Grid:
             EpisodeConfig(M=m, Z=z, seed=seed, pos_unc=p, vel_unc=v, phase=ph,
                           duration=self.duration, profile=self.profile)
             for seed, m, z, p, v, ph in itertools.product(
-                range(self.crowds), self.M, self.Z, self.pos_unc, self.vel_unc, self.phase)
+                self.seeds, self.M, self.Z, self.pos_unc, self.vel_unc, self.phase)
         ]
+
+
+    @property
+    def seeds(self) -> range:
+        return range(self.first_seed, self.first_seed + self.crowds)
+
+
+def seed_range(text: str) -> range:
+    """``"A:B"``: the seeds A to B - 1."""
+    first, sep, end = text.partition(":")
+    try:
+        seeds = range(int(first), int(end))
+    except ValueError:
+        seeds = None
+    if not sep or seeds is None or len(seeds) < 1 or seeds.start < 0:
+        raise ValueError(f"seeds: expected A:B with 0 <= A < B (the seeds A to B - 1), "
+                         f"received {text!r}")
+    return seeds
 
 
 def grid_from_preset(name: str, **overrides) -> Grid:

@@ -164,6 +164,9 @@ class PhysicsBody:
             w1 = time.perf_counter()
             self._send(self.q_ik)
             t_tick = t - dt
+            if s.push is not None:
+                on = s.push.time_s - 1e-9 <= t_tick < s.push.time_s + s.push.duration_s - 1e-9
+                d.xfrc_applied[self.root, :3] = s.push.force_n if on else 0.0
             if self.crowd.size and self._nearest_person_m < s.contact_scan_m:
                 for step in range(1, self.steps_per_tick + 1):  # the crowd moves every step
                     place(d, self.mj.pedestrian_mocap,

@@ -12,6 +12,22 @@ from crowdwalk.wbc.stabilizer import DcmFeedback
 
 
 @dataclass(frozen=True)
+class Push:
+    """A force on the base (the pelvis) at its origin, held for ``duration_s`` from
+    ``time_s``: the disturbance of a push-recovery test."""
+
+    time_s: float  # [s]
+    force_n: tuple[float, float, float]  # world frame [N]
+    duration_s: float = 0.1  # [s]
+
+    def __post_init__(self) -> None:
+        require(self.time_s >= 0, "push time", ">= 0 s", self.time_s)
+        require(self.duration_s > 0, "push duration", "> 0 s", self.duration_s)
+        require(len(self.force_n) == 3 and all(map(math.isfinite, self.force_n)), "push force",
+                "three finite components [N]", self.force_n)
+
+
+@dataclass(frozen=True)
 class FullBodySettings:
     #: DCM feedback on the IK's CoM target (``crowdwalk.wbc.stabilizer``); off: the plan alone.
     stabilizer: bool = True
@@ -35,6 +51,8 @@ class FullBodySettings:
     max_qvel: float = 1e3
     #: Rate of the configurations kept for recordings and pictures [Hz].
     frame_rate_hz: float = 50.0
+    #: A push on the base, applied tick by tick (5 ms) while it lasts; None: no push.
+    push: Push | None = None
     physics: PhysicsSettings = field(default_factory=PhysicsSettings)
     ik: IkSettings = field(default_factory=IkSettings)
 

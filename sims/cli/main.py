@@ -24,6 +24,7 @@ import threading
 from pathlib import Path
 
 from crowdwalk.sims.body.factory import full_body
+from crowdwalk.sims.body.settings import FullBodySettings, Push
 from crowdwalk.sims.cli import bench
 from crowdwalk.sims.cli.parser import WEB_VIEWER_PORT, BadInput, build_parser
 from crowdwalk.sims.episode.loop import run_episode
@@ -204,6 +205,9 @@ def _cmd_episode(args: argparse.Namespace) -> int:
             raise ValueError("--no-stabilizer: expected together with --fullbody")
         if args.kinematic and not args.fullbody:
             raise ValueError("--kinematic: expected together with --fullbody")
+        if args.push is not None and (not args.fullbody or args.kinematic):
+            raise ValueError("--push: expected together with --fullbody, in physics")
+        settings = FullBodySettings(push=parse_push(args.push)) if args.push else None
         default_profile = "talos" if args.fullbody else "paper"
         config = EpisodeConfig(M=args.M, Z=args.Z, seed=args.seed, pos_unc=args.pos_unc,
                                vel_unc=args.vel_unc, duration=args.duration, phase=args.phase,
@@ -212,8 +216,8 @@ def _cmd_episode(args: argparse.Namespace) -> int:
             check_writable(args.trace, "--trace")
         if args.rerun:
             check_writable(args.rerun, "--rerun")
-        body = (full_body(config, stabilizer=not args.no_stabilizer, kinematic=args.kinematic)
-                if args.fullbody else None)
+        body = (full_body(config, stabilizer=not args.no_stabilizer, settings=settings,
+                          kinematic=args.kinematic) if args.fullbody else None)
     except ValueError as e:
         raise BadInput(f"crowdwalk episode: {_as_option(str(e))}") from None
     recorder = EpisodeRecorder() if args.rerun else None
@@ -232,6 +236,21 @@ def _cmd_episode(args: argparse.Namespace) -> int:
         for key, value in summary.items():
             print(f"{key:>32}: {value}")
     return 0
+
+
+def parse_push(text: str) -> Push:
+    """``"FX,FY[,FZ]@T"``: a push of that force [N] for 0.1 s from T [s]."""
+    force, sep, at = text.partition("@")
+    try:
+        components = [float(v) for v in force.split(",")]
+        push = Push(float(at), (*components, 0.0)[:3] if len(components) == 2
+                    else tuple(components))
+    except ValueError:
+        push = None
+    if not sep or push is None or not 2 <= len(components) <= 3:
+        raise ValueError(f"--push: expected FX,FY[,FZ]@T with finite forces [N] and T >= 0 "
+                         f"[s], received {text!r}")
+    return push
 
 
 def _as_option(message: str) -> str:

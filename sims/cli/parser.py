@@ -81,6 +81,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="full body: no DCM feedback, the plan alone")
     ep.add_argument("--kinematic", action="store_true",
                     help="full body without physics: the IK on its own model")
+    ep.add_argument("--push", default=None, metavar="FX,FY[,FZ]@T",
+                    help="full body: push the pelvis with this force [N] for 0.1 s from T [s]")
     ep.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     ep.add_argument("--trace", metavar="PATH.npz", help="write the per-sample trace")
     ep.add_argument("--rerun", metavar="PATH.rrd", help="write a rerun recording")

@@ -1,0 +1,80 @@
+"""Push recovery: the largest push on the pelvis that the full body survives.
+
+A push is a horizontal force on the base held for 0.1 s (``crowdwalk.sims.body.settings.Push``,
+``crowdwalk episode --fullbody --push FX,FY@T``). The body survives it when it neither falls
+nor diverges until the end of the episode, 3 s or more after the push. The largest force
+survived is found by bisection to 10 N, in each direction, standing (the plan at rest from
+the start, pushed at 1 s) and walking at 0.5 m/s (pushed at 4.0 s and at 4.4 s, in the two
+single supports; the smaller of the two counts), with and without DCM feedback::
+
+    python -m crowdwalk.sims.study.pushes
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ProcessPoolExecutor
+
+from crowdwalk.sims.body.factory import full_body
+from crowdwalk.sims.body.settings import FullBodySettings, Push
+from crowdwalk.sims.episode.loop import run_episode
+from crowdwalk.sims.scenario.config import EpisodeConfig
+
+#: Situations: the episode and the instants of the push [s].
+CASES: dict[str, tuple[dict, tuple[float, ...]]] = {
+    "standing": ({"M": 4, "Z": 0, "profile": "talos", "duration": 4.0, "stop_at": 0.0},
+                 (1.0,)),
+    "walking": ({"M": 4, "Z": 0, "profile": "talos", "duration": 8.0}, (4.0, 4.4)),
+}
+#: Unit directions of the push in the world frame (the robot walks along +x).
+DIRECTIONS = {"forward": (1.0, 0.0), "backward": (-1.0, 0.0), "lateral": (0.0, 1.0)}
+MAX_FORCE_N = 800.0
+RESOLUTION_N = 10.0
+
+
+def survives(case: str, stabilizer: bool, direction: str, force_n: float) -> bool:
+    """Whether the body stands to the end after a push of ``force_n`` [N] at every instant of
+    the case (one episode per instant)."""
+    kwargs, times = CASES[case]
+    config = EpisodeConfig(**kwargs)
+    ux, uy = DIRECTIONS[direction]
+    for t in times:
+        push = Push(t, (force_n * ux, force_n * uy, 0.0)) if force_n > 0 else None
+        body = full_body(config, stabilizer=stabilizer, settings=FullBodySettings(push=push))
+        verdict = run_episode(config, body=body).summary.body
+        if verdict.fell or verdict.diverged:
+            return False
+    return True
+
+
+def largest_push(job: tuple[str, bool, str]) -> float | None:
+    """The largest force survived [N], to ``RESOLUTION_N``; None when the body falls
+    without a push."""
+    case, stabilizer, direction = job
+    if not survives(case, stabilizer, direction, 0.0):
+        return None
+    lo, hi = 0.0, MAX_FORCE_N
+    while hi - lo > RESOLUTION_N:
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if survives(case, stabilizer, direction, mid) else (lo, mid)
+    return lo
+
+
+def push_table(workers: int = 2) -> str:
+    """Markdown: the largest push survived per situation, direction and feedback."""
+    jobs = [(c, s, d) for c in CASES for s in (True, False) for d in DIRECTIONS]
+    with ProcessPoolExecutor(workers) as pool:
+        forces = list(pool.map(largest_push, jobs))
+    lines = ["| situation | feedback | " + " | ".join(DIRECTIONS) + " |",
+             "|" + " --- |" * (len(DIRECTIONS) + 2)]
+    for c in CASES:
+        for s in (True, False):
+            cells = []
+            for d in DIRECTIONS:
+                f = forces[jobs.index((c, s, d))]
+                cells.append("falls unpushed" if f is None else f"{f:.0f} N")
+            lines.append(f"| {c} | {'dcm' if s else 'none'} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    print(push_table())

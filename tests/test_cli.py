@@ -105,6 +105,8 @@ def test_crowd_free_walk_summary(capsys) -> None:
          "seconds >= one sample (0.1 s), received inf"),
         (["--duration", "1.25"], "crowdwalk episode: --duration: expected a whole number of "
          "0.1 s samples, received 1.25"),
+        (["--fullbody", "--no-stabilizer", "--kinematic"], "crowdwalk episode: "
+         "--no-stabilizer: expected without --kinematic (the kinematic body has no feedback)"),
         (["--fullbody", "--profile", "paper"], "crowdwalk episode: --profile: expected "
          "'talos' for a full-body episode (the profile derived from the body), received "
          "'paper'"),

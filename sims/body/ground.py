@@ -21,7 +21,6 @@ class GroundContacts:
         self.soles = (int(soles[0]), int(soles[1]))
         self.robot_geoms = robot_geoms
         self._force = np.zeros(6)
-        self._sole_set = {int(g) for g in soles}
 
     def read(self, data: mujoco.MjData) -> tuple[tuple[bool, bool], bool, np.ndarray | None]:
         """One pass over the contacts: which soles touch the floor, whether another robot

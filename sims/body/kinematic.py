@@ -43,6 +43,7 @@ class KinematicEpisodeBody:
         self.rows: list[np.ndarray] = [self.kin.q.copy()]
         self.wall_ik = 0.0
         self.message: str | None = None  # why the IK failed, if it did
+        self.fail_time: float | None = None  # when [s]
 
     def advance(self, t_s: float, x: np.ndarray, u: np.ndarray, phase: SupportPhase,
                 plan_at_rest: bool) -> str | None:
@@ -51,6 +52,7 @@ class KinematicEpisodeBody:
             self.kin.advance(t_s, x, u, phase)
         except IkError as e:
             self.message = str(e)
+            self.fail_time = t_s  # the start of the sample in which a tick failed
             return "diverged"
         self.wall_ik += time.perf_counter() - start
         self.rows.append(self.kin.q.copy())
@@ -64,7 +66,7 @@ class KinematicEpisodeBody:
         log = self.kin.log
         com = np.array(log.com_error_m) if log.com_error_m else np.zeros(1)
         return BodyVerdict(
-            fell=False, fall_time=None, fall_reason=self.message,
+            fell=False, fall_time=self.fail_time, fall_reason=self.message,
             diverged=self.message is not None, pedestrian_contact_time=None,
             pedestrian_contact_bodies=(), standing_at_contact=None,
             plan_at_rest_at_contact=None, com_error_max=float(com.max()),

@@ -23,7 +23,6 @@ class BodyLog:
     # The first pedestrian contact.
     contact_time: float | None = None
     contact_bodies: list = field(default_factory=list)
-    contact_people: list = field(default_factory=list)
     contact_standing: bool | None = None
     contact_plan_at_rest: bool | None = None
     # The end of the walk.

@@ -158,7 +158,7 @@ class PhysicsBody:
                 feet = tr.set_targets(t, c_cmd, phase, plan_com_m=c_ref)
                 self.q_ik, _ = tr.ik.step(self.q_ik, t)
             except IkError as e:
-                return self._end("diverged", f"IK failed: {e}")
+                return self._end("diverged", f"IK failed: {e}", t)
             self.standing.update(dt, plan_com[i], plan_dcm[i], feet, phase, plan_at_rest,
                                  self._real_sole(phase.side))
             w1 = time.perf_counter()
@@ -218,12 +218,13 @@ class PhysicsBody:
             self.log.contact_time = t
             names = sorted({self.mj.body_of_geom_name[g] for g, _ in hits})
             self.log.contact_bodies = names
-            self.log.contact_people = sorted({k for _, k in hits})
             self.log.contact_standing = all(self._soles_down)
             self.log.contact_plan_at_rest = self._plan_at_rest
 
-    def _end(self, verdict: str, message: str) -> str:
+    def _end(self, verdict: str, message: str, t: float) -> str:
+        """End the walk at ``t`` [s]: "fell" or "diverged", and why."""
         self.ended, self.message = verdict, message
+        self.log.fall_time = t
         return verdict
 
     def _check(self, t: float, c_ref: np.ndarray, plan_at_rest: bool) -> str | None:
@@ -233,8 +234,8 @@ class PhysicsBody:
         bad = d.warning.number[self._bad_warnings].any()
         # ``not <=`` is true for NaN too; a finite sum of qpos means finite entries.
         if bad or not np.abs(d.qvel).max() <= s.max_qvel or not math.isfinite(d.qpos.sum()):
-            log.fall_time = t
-            return self._end("diverged", f"MuJoCo state not finite or exploding at t = {t:.3f} s")
+            return self._end("diverged", f"MuJoCo state not finite or exploding at t = {t:.3f} s",
+                             t)
         com, vel = self._measured = self.com_state()
         log.com_error.append(math.hypot(com[0] - c_ref[0], com[1] - c_ref[1]))
         base_z = d.qpos[2]
@@ -248,12 +249,13 @@ class PhysicsBody:
         if base_z < s.fall_height_m:
             reason = f"base height {base_z:.2f} m below {s.fall_height_m} m"
         elif tilt > s.max_tilt_rad:
-            reason = f"torso tilt {math.degrees(tilt):.0f} deg above 30 deg"
+            reason = (f"torso tilt {math.degrees(tilt):.0f} deg above "
+                      f"{math.degrees(s.max_tilt_rad):.0f} deg")
         elif foreign:
             reason = "a robot geom other than the soles touched the floor"
         if reason is not None:
-            log.fall_time, log.fall_reason = t, reason
-            return self._end("fell", reason)
+            log.fall_reason = reason
+            return self._end("fell", reason, t)
         touching = []
         for k in (0, 1):
             b = self.sole_bodies[k]

@@ -87,8 +87,8 @@ def _cmd_view(args: argparse.Namespace) -> int:
                  "recording on gRPC port %d; open the address it prints (from another machine, "
                  "forward both ports)", args.port, RERUN_GRPC_PORT)
     log.debug("crowdwalk view: %s", " ".join(command))
-    os.execv(viewer, command)
-    return 0
+    os.execv(viewer, command)  # replaces this process
+    return 0  # the handlers' contract; not reached
 
 
 def _finished(name: str, result: RunCounts) -> int:
@@ -134,7 +134,7 @@ def _grid(args: argparse.Namespace) -> Grid:
     if missing:
         raise ValueError(f"expected --preset or explicit lists; missing {', '.join(missing)}")
     defaults = {"pos_unc": [0.0], "vel_unc": [0.0], "phase": [0], "duration": 20.0,
-                "profile": "paper", "first_seed": 0}
+                "profile": "paper"}
     return Grid(**{k: v if v is not None else defaults[k] for k, v in explicit.items()})
 
 
@@ -205,6 +205,9 @@ def _cmd_episode(args: argparse.Namespace) -> int:
             raise ValueError("--no-stabilizer: expected together with --fullbody")
         if args.kinematic and not args.fullbody:
             raise ValueError("--kinematic: expected together with --fullbody")
+        if args.no_stabilizer and args.kinematic:
+            raise ValueError("--no-stabilizer: expected without --kinematic (the kinematic body "
+                             "has no feedback)")
         if args.push is not None and (not args.fullbody or args.kinematic):
             raise ValueError("--push: expected together with --fullbody, in physics")
         settings = FullBodySettings(push=parse_push(args.push)) if args.push else None

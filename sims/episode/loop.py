@@ -84,7 +84,7 @@ def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
     support_side = np.zeros(n_samples, dtype=np.int8)
     replanned = np.zeros(n_samples, dtype=bool)
     in_fallback = np.zeros(n_samples, dtype=bool)
-    setup_s = 0.0  # building the body (models, posture, settling): not part of its walk
+    setup_s = 0.0  # building the body (models, posture, settling)
     walker = None
     if body is not None:
         setup_start = time.perf_counter()
@@ -95,6 +95,7 @@ def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
     records = []
     fallback = False
     rows = n_samples
+    loop_start = time.perf_counter()
     for k in range(n_samples):
         t = k * dt
         people = crowd.positions_m + t * crowd.velocities_mps
@@ -129,6 +130,7 @@ def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
             break
         x = x @ a_t + np.outer(u, b)
         nav.advance()
+    walk_s = time.perf_counter() - loop_start  # the samples walked, without set-up or trace
 
     states = states[:rows]
     t_samples = np.arange(rows) * dt
@@ -154,7 +156,6 @@ def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
                             omega, dt)
     verdict = None
     if walker is not None:
-        walk_s = time.perf_counter() - wall_start - setup_s
         verdict = replace(walker.verdict(walk_s), setup_s=setup_s)
         trace.update(walker.trace(rows))
     summary = EpisodeSummary(config, reduced, metrics, verdict,

@@ -12,12 +12,11 @@ single supports; the smaller of the two counts), with and without DCM feedback::
 
 from __future__ import annotations
 
-from concurrent.futures import ProcessPoolExecutor
-
 from crowdwalk.sims.body.factory import full_body
 from crowdwalk.sims.body.settings import FullBodySettings, Push
 from crowdwalk.sims.episode.loop import run_episode
 from crowdwalk.sims.scenario.config import EpisodeConfig
+from crowdwalk.sims.study.executors import local_executor
 
 #: Situations: the episode and the instants of the push [s].
 CASES: dict[str, tuple[dict, tuple[float, ...]]] = {
@@ -62,7 +61,7 @@ def largest_push(job: tuple[str, bool, str]) -> float | None:
 def push_table(workers: int = 2) -> str:
     """Markdown: the largest push survived per situation, direction and feedback."""
     jobs = [(c, s, d) for c in CASES for s in (True, False) for d in DIRECTIONS]
-    with ProcessPoolExecutor(workers) as pool:
+    with local_executor(workers) as pool:
         forces = list(pool.map(largest_push, jobs))
     lines = ["| situation | feedback | " + " | ".join(DIRECTIONS) + " |",
              "|" + " --- |" * (len(DIRECTIONS) + 2)]

@@ -22,16 +22,15 @@ STUDY_COLUMNS = EpisodeSummary.columns(body=False)
 
 
 def run_batch(payloads: list[dict]) -> list[dict]:
-    """Worker side: run episodes given as dicts of ``EpisodeConfig`` fields; never raises.
+    """Worker side: run the episodes ``payload["config"]`` (an ``EpisodeConfig``); never
+    raises.
 
     A payload may carry ``rerun_every`` K, ``index`` and ``recordings_dir``: every K-th
     episode, and every one that collided, is then recorded to ``recordings_dir/ID.rrd``.
     """
     out = []
     for payload in payloads:
-        fields = {k: v for k, v in payload.items()
-                  if k not in ("rerun_every", "index", "recordings_dir")}
-        config = EpisodeConfig(**fields)
+        config = payload["config"]
         cj = config.to_json()
         eid = episode_id(cj)
         try:
@@ -61,11 +60,7 @@ def run_sweep(grid_configs: list[EpisodeConfig], db: str | Path,
     """Run every episode not yet done in ``db``."""
     extra = ({"rerun_every": rerun_every, "recordings_dir": str(recordings_dir)}
              if rerun_every else {})
-    jobs = []
-    for i, c in enumerate(grid_configs):
-        payload = {name: getattr(c, name) for name in ("M", "Z", "seed", "pos_unc", "vel_unc",
-                                                       "duration", "phase", "profile")}
-        jobs.append((episode_id(c.to_json()), {**payload, **extra, "index": i} if extra
-                     else payload))
+    jobs = [(episode_id(c.to_json()), {"config": c, **extra, "index": i})
+            for i, c in enumerate(grid_configs)]
     with Store(db, STUDY_COLUMNS) as store:
         return run_jobs(jobs, store, run_batch, executor_factory, batch_size, quiet)

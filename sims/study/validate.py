@@ -180,7 +180,8 @@ def agreement_report(db: str | Path) -> str:
         lines.append(f"| {m} | " + " | ".join(texts) + " |")
     collided = [r for r in rows if r["collided"]]
     contact = sum(r["pedestrian_contact_time"] is not None for r in collided)
-    fell_after = sum(1 for r in collided if disagreement(r) is None and r["fell"])  # agreeing
+    fell_after = sum(1 for r in collided if r["fell"] and r["pedestrian_contact_time"] is not None
+                     and (r["fall_time"] or 0) >= r["pedestrian_contact_time"])
     standing = sum(bool(r.get("standing_at_contact")) for r in collided)
     lines += ["", f"Of the {len(collided)} episodes whose reduced verdict was a collision (at "
               f"rest), the body was touched by a pedestrian in {contact} (standing on both "

@@ -11,8 +11,8 @@
   sole to its heel edge), and real footsteps land off the plan's (1.5 cm median, 3.2 cm at
   most, crowd-free). Narrower margins let more of the body's stops fall, at the end of
   stops planned with the CoP held on an edge; wider ones cost the planner its evasion
-  (fewer crowds crossed without a collision). The comparison of 2/1, 3/2, 4/3 and 5/4 cm margins that backs 4 cm / 3 cm is
-  in docs/results/validation.md.
+  (fewer crowds crossed without a collision). The comparison of 2/1, 3/2, 4/3 and 5/4 cm
+  margins that backs 4 cm / 3 cm is in docs/results/validation.md.
 - Terminal CoP box ``TERMINAL_COP_HALF_M``: +-2 cm about the last support's centre, where
   every plan ends captured (a real body cannot stand on the very edge of its sole).
 - Leg stride (CoM reach, constraint (6)): along x, the horizontal hip-to-ankle distance that

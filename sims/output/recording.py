@@ -31,7 +31,6 @@ declared right-handed Z-up, the frame of the planner and of the URDF):
 
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -41,6 +40,7 @@ import pinocchio as pin
 import rerun as rr
 import rerun.blueprint as rrb
 
+from crowdwalk.planner.lipm import capture_point
 from crowdwalk.sims.episode.loop import EpisodeObserver, EpisodeResult
 from crowdwalk.sims.output.files import atomic_path
 
@@ -146,8 +146,8 @@ def _write_reduced(rec, result, recorder: EpisodeRecorder, dt: float, fov_m: flo
     n = len(tr["t"])
     times = [rr.TimeColumn("time", duration=tr["t"]),
              rr.TimeColumn("sample", sequence=np.arange(n))]
-    omega = float(np.sqrt(9.81 / _com_height(tr)))
-    xi = tr["com"] + tr["com_vel"] / omega
+    robot = result.summary.config.robot
+    xi = capture_point(np.stack([tr["com"], tr["com_vel"]], axis=-1), robot.omega)
     for name, xy, colour, radius in (("com", tr["com"], (30, 30, 30), 0.04),
                                      ("cop", tr["cop"], (240, 160, 0), 0.025),
                                      ("capture_point", xi, (150, 0, 200), 0.025)):
@@ -156,7 +156,9 @@ def _write_reduced(rec, result, recorder: EpisodeRecorder, dt: float, fov_m: flo
     fov = tr["com"][:, None, :] + fov_m * CIRCLE[None, :, :2]
     rec.send_columns("world/robot/fov", indexes=times,
                      columns=rr.LineStrips3D.columns(strips=list(_z0(fov, 0.002))))
-    half = np.where(tr["support_side"][:, None] == 2, [0.12, 0.18], [0.12, 0.07])
+    foot = np.asarray(robot.foot_half_m)
+    both = foot + np.array([0.0, robot.min_step_width_m / 2])  # two feet side by side, closest
+    half = np.where(tr["support_side"][:, None] == 2, both, foot)
     rec.send_columns("world/footsteps/executed", indexes=times, columns=rr.Boxes3D.columns(
         centers=_z0(tr["support"], 0.001), half_sizes=_z0(half, 0.001),
         colors=np.array([COLOURS[int(c)] for c in tr["support_side"]])))
@@ -175,11 +177,12 @@ def _write_reduced(rec, result, recorder: EpisodeRecorder, dt: float, fov_m: flo
                 f"sigma0 = {sigma0_m:g} m", (220, 40, 40))
     speed = np.linalg.norm(tr["com_vel"], axis=1)
     _series(rec, "plots/speed/com", times, speed, "CoM speed", (30, 30, 30))
-    _write_replans(rec, recorder, dt, tr["perceived"])
+    _write_replans(rec, recorder, dt, tr["perceived"], robot.foot_half_m)
     _write_events(rec, result, dt)
 
 
-def _write_replans(rec, recorder: EpisodeRecorder, dt: float, visible: np.ndarray) -> None:
+def _write_replans(rec, recorder: EpisodeRecorder, dt: float, visible: np.ndarray,
+                   foot_half_m: tuple[float, float]) -> None:
     """The re-plans' plots, plans and perceived crowd; ``visible (n, Z)`` is the trace's mask
     of the people within perception range at each sample."""
     reps = recorder.replans
@@ -204,7 +207,7 @@ def _write_replans(rec, recorder: EpisodeRecorder, dt: float, visible: np.ndarra
         sides = np.concatenate([r.sides for r in ok]) if ok else np.zeros(0, int)
         rec.send_columns("world/footsteps/planned", indexes=t_ok, columns=rr.Boxes3D.columns(
             centers=_z0(np.concatenate(steps).reshape(-1, 2), 0.004),
-            half_sizes=np.tile([0.12, 0.07, 0.002], (len(sides), 1)),
+            half_sizes=np.tile([*foot_half_m, 0.002], (len(sides), 1)),
             colors=np.array([(*COLOURS[int(c)], 90) for c in sides]).reshape(-1, 4),
         ).partition([len(st) for st in steps]))
     seen = [r for r in reps if r.predicted is not None]
@@ -272,10 +275,6 @@ def _write_events(rec, result, dt: float) -> None:
         if where is not None:
             rec.log("world/events", rr.Points3D([[where[0], where[1], 0.02]], radii=[0.08],
                                                 colors=[(255, 0, 0)], labels=[text]))
-
-
-def _com_height(trace) -> float:
-    return float(json.loads(str(trace["config"]))["robot"]["com_height_m"])
 
 
 def _write_body(rec, result, body) -> None:

@@ -145,6 +145,12 @@ def test_fullbody_recording(tmp_path) -> None:
     measured = np.array(_column(chunks["/world/robot/com_measured"],
                                 "Points3D:positions")).reshape(-1, 3)
     np.testing.assert_allclose(measured, result.trace["com_measured"], atol=1e-5)
+    # The feet are drawn at the profile's CoP rectangle, not the paper profile's.
+    half = np.array(_column(chunks["/world/footsteps/executed"], "Boxes3D:half_sizes"))
+    single = result.trace["support_side"] != 2
+    np.testing.assert_allclose(half.reshape(-1, 3)[single, :2],
+                               np.tile(profile("talos").foot_half_m, (single.sum(), 1)),
+                               atol=1e-6)
 
 
 def test_sweep_records_every_kth_and_every_collision(tmp_path) -> None:

@@ -37,6 +37,7 @@ from crowdwalk.models.pedestrians import place, robot_contacts
 from crowdwalk.models.pinocchio_model import load
 from crowdwalk.models.posture import walking_posture
 from crowdwalk.planner.gait import BOTH
+from crowdwalk.planner.lipm import cop
 from crowdwalk.planner.params import RobotProfile
 from crowdwalk.planner.plan import SupportPhase
 from crowdwalk.sims.body.ground import GroundContacts
@@ -142,7 +143,7 @@ class PhysicsBody:
         if single and phase.side != self._stance and self._flew[phase.side]:
             self._landing = (phase.side, phase.centre_m)  # a foot that swung lands here
         self._stance = phase.side
-        plan_cop = x[:, 0] - x[:, 2] / w**2  # the plan's CoP at t_s; it moves at u [m/s]
+        plan_cop = cop(x, w)  # the plan's CoP at t_s; it moves at u [m/s]
         plan_dcm = plan_com + plan_vel / w
         c_cmd = self._c_cmd  # (3,): the IK's CoM target; its height is the profile's
         for i in range(self.ticks_per_sample):

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from crowdwalk.planner.lipm import transition, transitions
+from crowdwalk.planner.lipm import capture_point, cop, transition, transitions
 
 SUBSTEPS = 10
 AT_REST_CAPTURE_M = 1e-3
@@ -78,9 +78,7 @@ def locate_collision(x: np.ndarray, u: np.ndarray, t: float, people: np.ndarray,
     xs = x @ a.T + np.outer(u, b)
     com = xs[:, 0]
     dist = np.linalg.norm(people + tau * velocities - com, axis=1)
-    capture = xs[:, 0] + xs[:, 1] / omega
-    cop = xs[:, 0] - xs[:, 2] / omega**2
-    at_rest = bool(np.linalg.norm(capture - cop) <= AT_REST_CAPTURE_M
+    at_rest = bool(np.linalg.norm(capture_point(xs, omega) - cop(xs, omega)) <= AT_REST_CAPTURE_M
                    and np.linalg.norm(u) <= AT_REST_COP_RATE_MPS)
     return Collision(float(t + tau), int(np.argmin(dist)), at_rest,
                      float(np.linalg.norm(xs[:, 1])))

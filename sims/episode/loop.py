@@ -20,6 +20,7 @@ import numpy as np
 
 from crowdwalk import __version__
 from crowdwalk.planner import Navigator, Obstacles, ReplanRecord, WalkingMpc
+from crowdwalk.planner.lipm import cop
 from crowdwalk.planner.qp import QpBackend
 from crowdwalk.sims.body.base import Body, BodyFactory
 from crowdwalk.sims.episode.collision import CollisionWatch
@@ -140,7 +141,7 @@ def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
         "com": states[:, :, 0].copy(),
         "com_vel": states[:, :, 1].copy(),
         "com_acc": states[:, :, 2].copy(),
-        "cop": states[:, :, 0] - states[:, :, 2] / omega**2,
+        "cop": cop(states, omega),
         "support": support[:rows],
         "support_side": support_side[:rows],
         "people": people_all,

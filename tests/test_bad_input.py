@@ -303,7 +303,7 @@ def test_help_shows_defaults_and_choices(capsys) -> None:
     code, out, _ = _run(capsys, ["sweep", "--help"])
     assert code == 0
     assert "(default: logs/study.sqlite)" in out and "{local,ray}" in out
-    assert "{" + ",".join(profile_names()) + "}" in out and "{paper,smoke}" in out
+    assert "{" + ",".join(profile_names()) + "}" in out and "{paper,perception,smoke}" in out
     code, out, _ = _run(capsys, ["episode", "--help"])
     assert code == 0 and "(default: 20.0)" in out and "(default: 4)" in out
     assert "talos" in profile_names() and "{paper,talos}" in out

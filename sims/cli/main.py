@@ -122,7 +122,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 def _grid(args: argparse.Namespace) -> Grid:
     explicit = {"M": args.M, "Z": args.Z, "pos_unc": args.pos_unc, "vel_unc": args.vel_unc,
                 "phase": args.phase, "crowds": args.crowds, "duration": args.duration,
-                "profile": args.profile}
+                "profile": args.profile, "perception": args.perception}
     if args.seeds is not None:
         if args.crowds is not None:
             raise ValueError("--seeds: expected either --seeds or --crowds, received both")
@@ -134,7 +134,7 @@ def _grid(args: argparse.Namespace) -> Grid:
     if missing:
         raise ValueError(f"expected --preset or explicit lists; missing {', '.join(missing)}")
     defaults = {"pos_unc": [0.0], "vel_unc": [0.0], "phase": [0], "duration": 20.0,
-                "profile": "paper"}
+                "profile": "paper", "perception": ["persistent"]}
     return Grid(**{k: v if v is not None else defaults[k] for k, v in explicit.items()})
 
 
@@ -214,7 +214,8 @@ def _cmd_episode(args: argparse.Namespace) -> int:
         default_profile = "talos" if args.fullbody else "paper"
         config = EpisodeConfig(M=args.M, Z=args.Z, seed=args.seed, pos_unc=args.pos_unc,
                                vel_unc=args.vel_unc, duration=args.duration, phase=args.phase,
-                               profile=args.profile or default_profile, stop_at=args.stop_at)
+                               profile=args.profile or default_profile, stop_at=args.stop_at,
+                               perception=args.perception)
         if args.trace:
             check_writable(args.trace, "--trace")
         if args.rerun:

@@ -6,6 +6,7 @@ import argparse
 
 from crowdwalk import __version__
 from crowdwalk.planner import profile_names
+from crowdwalk.sims.scenario.perception import PERCEPTION_MODELS
 from crowdwalk.sims.study.grid import PRESETS
 
 DEFAULT_DB = "logs/study.sqlite"
@@ -46,6 +47,8 @@ def _episode_args(p: argparse.ArgumentParser) -> None:
                    help="re-planning offset within the step [samples]")
     p.add_argument("--profile", default=None, metavar=_profiles(),
                    help="robot profile (default: paper; talos with --fullbody)")
+    p.add_argument("--perception", default="persistent", choices=PERCEPTION_MODELS,
+                   help="perception errors: none, kept per person, or redrawn every re-plan")
 
 
 def _study_args(p: argparse.ArgumentParser, db_help: str) -> None:
@@ -106,6 +109,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="e.g. 0,0.15,0.3 [m] (default: 0)")
     sw.add_argument("--vel-unc", type=_float_list, default=None,
                     help="e.g. 0,0.05,0.1 [m/s] (default: 0)")
+    sw.add_argument("--perception", type=_models, default=None,
+                    help="perception models, e.g. none,persistent,redrawn (default: "
+                         "the preset's, else persistent)")
     sw.add_argument("--phase", type=_int_list, default=None,
                     help="re-planning offsets (default: 0)")
     sw.add_argument("--crowds", type=int, default=None, help="crowds (seeds 0..crowds-1)")
@@ -152,6 +158,15 @@ def _list_of(cast, what: str):
 
 _int_list = _list_of(int, "integers")
 _float_list = _list_of(float, "numbers")
+
+
+def _model(text: str) -> str:
+    if text not in PERCEPTION_MODELS:
+        raise ValueError(text)
+    return text
+
+
+_models = _list_of(_model, f"perception models ({', '.join(PERCEPTION_MODELS)})")
 
 
 def _sample(text: str) -> int | None:

@@ -72,7 +72,8 @@ def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
         crowd = make_crowd(config.Z, crowd_rng, config.crowd)
     perception = Perception(settings.perception_range_m, config.pos_unc, config.vel_unc,
                             settings.min_distance_m, settings.continuous_margin_m,
-                            settings.sample_s, settings.horizon, perception_rng)
+                            settings.sample_s, settings.horizon, perception_rng,
+                            config.perception, crowd.size)
     omega, dt = mpc.lipm.omega, settings.sample_s
     a_t, b = mpc.lipm.A.T, mpc.lipm.B
     reference = np.asarray(settings.reference_velocity_mps, dtype=float)

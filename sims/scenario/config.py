@@ -22,6 +22,7 @@ from crowdwalk import planner
 from crowdwalk.planner import MpcSettings, RobotProfile
 from crowdwalk.planner.params import require
 from crowdwalk.sims.scenario.crowd import Crowd, CrowdSettings, make_crowd
+from crowdwalk.sims.scenario.perception import PERCEPTION_MODELS
 
 
 @dataclass(frozen=True)
@@ -42,6 +43,8 @@ class EpisodeConfig:
     profile: str | RobotProfile = "paper"
     #: Ask the robot to stop (reference 0, final double support) from this time on [s].
     stop_at: float | None = None
+    #: The perception errors' model (``crowdwalk.sims.scenario.perception``).
+    perception: str = "persistent"
     settings: MpcSettings = field(default_factory=MpcSettings)
     crowd: CrowdSettings = field(default_factory=CrowdSettings)
 
@@ -67,6 +70,8 @@ class EpisodeConfig:
                 f"an integer in [0, {steps - 1}]", self.phase)
         require(self.stop_at is None or (math.isfinite(self.stop_at) and self.stop_at >= 0),
                 "stop-at", "a finite number >= 0 [s]", self.stop_at)
+        require(self.perception in PERCEPTION_MODELS, "perception",
+                f"one of {list(PERCEPTION_MODELS)}", self.perception)
         if not isinstance(self.profile, RobotProfile):
             planner.profile(self.profile)  # raises for an unknown profile
 

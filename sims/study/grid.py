@@ -9,11 +9,15 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from crowdwalk.sims.scenario.config import EpisodeConfig
+from crowdwalk.sims.scenario.perception import PERCEPTION_MODELS
 
-#: Grids by name.
+_PAPER = {"M": [1, 4, 8], "Z": [8, 16, 32], "pos_unc": [0.0, 0.15, 0.30],
+          "vel_unc": [0.0, 0.05, 0.10], "phase": [0], "crowds": 100}
+#: Grids by name: the paper's study (with persistent perception errors, docs/method.md,
+#: section 6), the same grid under every perception model, and a small one.
 PRESETS: dict[str, dict] = {
-    "paper": {"M": [1, 4, 8], "Z": [8, 16, 32], "pos_unc": [0.0, 0.15, 0.30],
-              "vel_unc": [0.0, 0.05, 0.10], "phase": [0], "crowds": 100},
+    "paper": {**_PAPER, "perception": ["persistent"]},
+    "perception": {**_PAPER, "perception": list(PERCEPTION_MODELS)},
     "smoke": {"M": [1, 8], "Z": [8, 32], "pos_unc": [0.0, 0.3], "vel_unc": [0.0],
               "phase": [0], "crowds": 2},
 }
@@ -31,13 +35,14 @@ class Grid:
     profile: str = "paper"
     #: The first crowd's seed: a grid of fresh crowds starts past the seeds already studied.
     first_seed: int = 0
+    perception: Sequence[str] = ("persistent",)
 
     def __post_init__(self) -> None:
         if self.crowds < 1:
             raise ValueError(f"crowds: expected an integer >= 1, received {self.crowds!r}")
         if self.first_seed < 0:
             raise ValueError(f"seeds: expected seeds >= 0, received {self.first_seed!r}")
-        for name in ("M", "Z", "pos_unc", "vel_unc", "phase"):
+        for name in ("M", "Z", "pos_unc", "vel_unc", "phase", "perception"):
             if not getattr(self, name):
                 raise ValueError(f"{name}: expected a non-empty list")
         self.configs()  # every combination validated once, here
@@ -46,9 +51,10 @@ class Grid:
         """Every episode, seeds outermost so that early results span the grid."""
         return [
             EpisodeConfig(M=m, Z=z, seed=seed, pos_unc=p, vel_unc=v, phase=ph,
-                          duration=self.duration, profile=self.profile)
-            for seed, m, z, p, v, ph in itertools.product(
-                self.seeds, self.M, self.Z, self.pos_unc, self.vel_unc, self.phase)
+                          duration=self.duration, profile=self.profile, perception=model)
+            for seed, model, m, z, p, v, ph in itertools.product(
+                self.seeds, self.perception, self.M, self.Z, self.pos_unc, self.vel_unc,
+                self.phase)
         ]
 
 

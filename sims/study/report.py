@@ -68,7 +68,7 @@ def paired(rows: list[dict], m_a: int = 1, m_b: int = 8) -> dict:
     by_scenario: dict[tuple, dict[int, bool]] = defaultdict(dict)
     for r in rows:
         key = (r["Z"], r["seed"], r["pos_unc"], r["vel_unc"], r["phase"], r["profile"],
-               r["duration"])
+               r["duration"], r.get("perception"))
         by_scenario[key][r["M"]] = bool(r["collided"])
     out: dict = defaultdict(lambda: {"pairs": 0, "a_only_avoided": 0, "b_only_avoided": 0})
     for key, verdicts in by_scenario.items():
@@ -174,9 +174,10 @@ def build_report(rows: list[dict]) -> tuple[str, dict]:
     pairs = paired(rows)
     profiles = sorted({r["profile"] for r in rows})
     regions = sorted({r.get("step_region") or "" for r in rows})
+    models = sorted({r.get("perception") or "" for r in rows})
     lines = ["# Planning-period study", "",
-             f"{len(rows)} episodes; profile(s) {', '.join(profiles)}; step region "
-             f"{'; '.join(regions)}.", "",
+             f"{len(rows)} episodes; profile(s) {', '.join(profiles)}; perception errors "
+             f"{', '.join(models)}; step region {'; '.join(regions)}.", "",
              "Each cell: collisions/episodes (rate [95 % Wilson interval]), and the "
              "collisions that happened while the robot was moving.", ""]
     lines += _markdown("Table A: collisions per planning period M and crowd size Z", a, "M",
@@ -215,12 +216,22 @@ def failed_section(failed: list[dict], shown: int = 20) -> list[str]:
 
 
 def write_report(db: str | Path, out: str | Path | None) -> str:
-    """The report of the study in ``db``; with ``out``, also its files there."""
+    """The report of the study in ``db``; with ``out``, also its files there. A study run
+    under several perception models gets one report per model, its files suffixed with the
+    model's name."""
     with Store(db, STUDY_COLUMNS, readonly=True) as store:
         rows = store.rows("done")
         failed = store.rows("failed")
-    text, tables = build_report(rows)
-    text = "\n".join([text, *failed_section(failed)])
+    models = sorted({r.get("perception") or "" for r in rows})
+    parts, files = [], []
+    for model in models:
+        subset = [r for r in rows if (r.get("perception") or "") == model]
+        text, tables = build_report(subset)
+        if len(models) > 1:
+            text = text.replace("# Planning-period study", f"# Perception model: {model}", 1)
+        parts.append(text)
+        files.append((f"_{model}" if len(models) > 1 else "", tables))
+    text = "\n".join([*parts, *failed_section(failed)])
     validation = agreement_report(db)
     if validation:
         text = f"{text}\n{validation}"
@@ -228,13 +239,14 @@ def write_report(db: str | Path, out: str | Path | None) -> str:
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
         (out / "report.md").write_text(text + "\n")
-        _csv(out / "table_a.csv", tables["A"], ("M", "Z"))
-        _csv(out / "table_b.csv", tables["B"], ("pos_unc", "vel_unc", "M"))
-        _plots(out, tables)
+        for suffix, tables in files:
+            _csv(out / f"table_a{suffix}.csv", tables["A"], ("M", "Z"))
+            _csv(out / f"table_b{suffix}.csv", tables["B"], ("pos_unc", "vel_unc", "M"))
+            _plots(out, tables, suffix)
     return text
 
 
-def _plots(out: Path, tables: dict) -> None:
+def _plots(out: Path, tables: dict, suffix: str = "") -> None:
     try:
         import matplotlib
 
@@ -254,7 +266,7 @@ def _plots(out: Path, tables: dict) -> None:
         cells = [a[(m, z)] for m in ms]
         ax.errorbar(ms, [100 * c.rate for c in cells], yerr=errors(cells), marker="o",
                     capsize=3, label=f"Z = {z}")
-    _finish(plt, fig, ax, "planning period M [samples of 0.1 s]", out / "rate_vs_M.png")
+    _finish(plt, fig, ax, "planning period M [samples of 0.1 s]", out / f"rate_vs_M{suffix}.png")
 
     fig, ax = plt.subplots(figsize=(7, 3.5))
     pairs = sorted({k[0] for k in b})
@@ -265,7 +277,7 @@ def _plots(out: Path, tables: dict) -> None:
                     capsize=3, label=f"M = {m}")
     ax.set_xticks(range(len(pairs)), [f"{p:g}, {v:g}" for p, v in pairs], rotation=30)
     _finish(plt, fig, ax, "uncertainty: position [m], velocity [m/s]",
-            out / "rate_vs_uncertainty.png")
+            out / f"rate_vs_uncertainty{suffix}.png")
 
 
 def _finish(plt, fig, ax, xlabel: str, path: Path) -> None:

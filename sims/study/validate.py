@@ -32,7 +32,7 @@ SAMPLE_SEED = 20190704
 #: and the body's), and the study's verdict of the same scenario.
 FULLBODY_COLUMNS: dict[str, str] = {**EpisodeSummary.columns(body=True),
                                     "study_profile": "TEXT", "study_collided": "INTEGER"}
-SCENARIO = ("M", "Z", "seed", "pos_unc", "vel_unc", "phase", "duration")
+SCENARIO = ("M", "Z", "seed", "pos_unc", "vel_unc", "phase", "duration", "perception")
 SIGMA0_KIND = "CoM within sigma0 of a person where the plan kept it"
 
 

@@ -39,7 +39,7 @@ class KinematicEpisodeBody:
                                    walking_posture(self.robot, profile.com_height_m), s.ik)
         self.kin = KinematicBody(tracker, sample_s)
         self.jmap = JointMap(self.robot.model, build(desc))
-        self.every = max(1, round(1.0 / (s.frame_rate_hz * s.ik.dt_s)))
+        self.every = s.frame_every
         self.rows: list[np.ndarray] = [self.kin.q.copy()]
         self.wall_ik = 0.0
         self.message: str | None = None  # why the IK failed, if it did

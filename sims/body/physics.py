@@ -97,7 +97,7 @@ class PhysicsBody:
                                           s.max_rest_offset_m)
         self._nearest_person_m = float("inf")
         self._ticks = 0
-        self._frame_every = max(1, round(1.0 / (s.frame_rate_hz * s.ik.dt_s)))
+        self._frame_every = s.frame_every
         self._bad_warnings = np.array([int(w) for w in (mujoco.mjtWarning.mjWARN_BADQPOS,
                                                         mujoco.mjtWarning.mjWARN_BADQVEL,
                                                         mujoco.mjtWarning.mjWARN_BADQACC)])
@@ -181,7 +181,7 @@ class PhysicsBody:
             w2 = time.perf_counter()
             self.wall["ik"] += w1 - w0
             self.wall["physics"] += w2 - w1
-            verdict = self._check(t, c_ref, plan_at_rest)
+            verdict = self._check(t, c_ref)
             if verdict:
                 return verdict
             down = self._soles_down
@@ -228,7 +228,7 @@ class PhysicsBody:
         self.log.fall_time = t
         return verdict
 
-    def _check(self, t: float, c_ref: np.ndarray, plan_at_rest: bool) -> str | None:
+    def _check(self, t: float, c_ref: np.ndarray) -> str | None:
         """Fall and divergence checks, then the margins, after one tick of physics."""
         s, d, log = self.settings, self.d, self.log
         # MuJoCo resets a state that became NaN (with a warning): count those too.
@@ -288,7 +288,7 @@ class PhysicsBody:
             log.min_distance = min(log.min_distance, nearest)
             if log.within_sigma0 is None and nearest < self.sigma0_m:
                 speed = math.hypot(vel[0], vel[1])
-                log.within_sigma0 = (t, not (plan_at_rest and speed < 0.1), speed)
+                log.within_sigma0 = (t, not (self._plan_at_rest and speed < 0.1), speed)
         return None
 
     def _record_landing(self, side: int, planned_m: tuple[float, float]) -> None:

@@ -56,6 +56,11 @@ class FullBodySettings:
     physics: PhysicsSettings = field(default_factory=PhysicsSettings)
     ik: IkSettings = field(default_factory=IkSettings)
 
+    @property
+    def frame_every(self) -> int:
+        """IK ticks between two kept frames."""
+        return max(1, round(1.0 / (self.frame_rate_hz * self.ik.dt_s)))
+
     def __post_init__(self) -> None:
         require(self.fall_height_m > 0, "fall_height_m", "> 0 m", self.fall_height_m)
         require(self.settle_s >= 0, "settle_s", ">= 0 s", self.settle_s)

@@ -230,8 +230,7 @@ def _cmd_episode(args: argparse.Namespace) -> int:
         write_npz(args.trace, result.trace)
         log.debug("crowdwalk episode: wrote the trace %s", args.trace)
     if recorder is not None:
-        write(args.rerun, result, recorder, config.settings.sample_s,
-              config.settings.perception_range_m)
+        write(args.rerun, result, recorder)
         log.debug("crowdwalk episode: wrote the recording %s", args.rerun)
     summary = result.summary.to_dict()
     if args.json:

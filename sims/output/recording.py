@@ -99,17 +99,18 @@ def _z0(xy: np.ndarray, z: float = 0.0) -> np.ndarray:
     return out
 
 
-def write(path: str | os.PathLike, result: EpisodeResult, recorder: EpisodeRecorder,
-          sample_s: float = 0.1, perception_range_m: float = 4.0) -> None:
+def write(path: str | os.PathLike, result: EpisodeResult, recorder: EpisodeRecorder) -> None:
     """Write the recording of an episode atomically (temporary file, then rename); with the
-    body that walked it, if any (``result.body``)."""
+    body that walked it, if any (``result.body``). Its sample time, perception range and
+    sigma0 are the episode's settings."""
+    settings = result.summary.config.settings
     with atomic_path(path, suffix=".rrd") as tmp:
         rec = rr.RecordingStream("crowdwalk", recording_id=str(Path(path).stem))
         rec.save(str(tmp))
         rec.send_blueprint(_blueprint())
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-        _write_reduced(rec, result, recorder, sample_s, perception_range_m,
-                       result.summary.config.settings.min_distance_m)
+        _write_reduced(rec, result, recorder, settings.sample_s, settings.perception_range_m,
+                       settings.min_distance_m)
         if result.body is not None:
             _write_body(rec, result, result.body)
         rec.flush()

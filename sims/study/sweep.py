@@ -41,8 +41,7 @@ def run_batch(payloads: list[dict]) -> list[dict]:
             if every and (payload["index"] % every == 0 or summary["collided"]):
                 path = Path(payload["recordings_dir"]) / f"{eid}.rrd"
                 path.parent.mkdir(parents=True, exist_ok=True)
-                write(path, result, recorder, config.settings.sample_s,
-                      config.settings.perception_range_m)
+                write(path, result, recorder)
                 summary["recording"] = str(path)
             region = json.dumps(asdict(config.robot.step_region), sort_keys=True)
             out.append(done_row(eid, summary, cj, region))

@@ -76,8 +76,7 @@ def run_fullbody_batch(jobs: list[dict]) -> list[dict]:
             if disagreement(row) is not None:  # always recorded
                 path = Path(job["recordings_dir"]) / f"{job['episode_id']}.rrd"
                 path.parent.mkdir(parents=True, exist_ok=True)
-                write(path, result, recorder, config.settings.sample_s,
-                      config.settings.perception_range_m)
+                write(path, result, recorder)
                 row["recording"] = str(path)
             row.update(status="done", error=None)
         except Exception as e:

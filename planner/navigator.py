@@ -21,7 +21,7 @@ import numpy as np
 
 from crowdwalk.planner.gait import BOTH, GaitState
 from crowdwalk.planner.mpc import Obstacles, WalkingMpc
-from crowdwalk.planner.plan import Plan, SupportPhase
+from crowdwalk.planner.plan import Plan, PlanPreview, SupportPhase
 
 
 @dataclass(frozen=True)
@@ -145,6 +145,12 @@ class Navigator:
             g = self._initial
             return SupportPhase(g.support_side, g.support_centre_m, 0.0, None, None)
         return self.plan.support_phase(self.executed, self.mpc.settings)
+
+    def preview(self) -> PlanPreview | None:
+        """The plan ahead of the current sample (None before the first plan)."""
+        if self.plan is None:
+            return None
+        return PlanPreview(self.plan, self.executed, self.mpc.settings)
 
     def advance(self) -> None:
         self.executed += 1

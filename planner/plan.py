@@ -142,3 +142,24 @@ class Plan:
                 c = 2 * c - np.asarray(centre)
             next_m = (float(c[0]), float(c[1]))
         return SupportPhase(block.side, centre, liftoff * dt, touchdown * dt, next_m)
+
+
+@dataclass(frozen=True)
+class PlanPreview:
+    """The plan ahead of the current sample, as a whole-body reference looks ahead at it.
+
+    Sample ``j`` of the preview is the plan's sample ``executed + j``: its state ``(2, 3)``,
+    its CoP velocity ``(2,)`` [m/s] and its support phase. Past the plan's end the robot stands
+    captured: the terminal state, no CoP motion, the last support.
+    """
+
+    plan: Plan
+    executed: int
+    settings: MpcSettings
+
+    def sample(self, j: int) -> tuple[np.ndarray, np.ndarray, SupportPhase]:
+        k = self.executed + j
+        plan = self.plan
+        if k < plan.n:
+            return plan.states[k], plan.cop_rate[k], plan.support_phase(k, self.settings)
+        return plan.states[plan.n], np.zeros(2), plan.support_phase(k, self.settings)

@@ -14,7 +14,7 @@ from typing import Protocol
 import numpy as np
 
 from crowdwalk.models.pinocchio_model import PinocchioRobot
-from crowdwalk.planner.plan import SupportPhase
+from crowdwalk.planner.plan import PlanPreview, SupportPhase
 from crowdwalk.sims.episode.results import BodyVerdict
 from crowdwalk.sims.scenario.crowd import Crowd
 
@@ -24,10 +24,11 @@ class Body(Protocol):
     robot: PinocchioRobot
 
     def advance(self, t_s: float, x: np.ndarray, u: np.ndarray, phase: SupportPhase,
-                plan_at_rest: bool) -> str | None:
+                plan_at_rest: bool, preview: PlanPreview | None = None) -> str | None:
         """Walk the sample ``[t_s, t_s + T]`` from the reduced state ``x (2, 3)`` (CoM
         position, velocity, acceleration per axis) with the input ``u (2,)`` in ``phase``;
-        ``plan_at_rest``: the plan has reached its terminal captured state. Returns
+        ``plan_at_rest``: the plan has reached its terminal captured state; ``preview``: the plan
+        ahead (None before the first plan), for references that look ahead. Returns
         ``"fell"`` or ``"diverged"`` to end the body's walk, else None."""
 
     def verdict(self, walk_s: float) -> BodyVerdict:

@@ -13,7 +13,7 @@ from crowdwalk.models.mujoco_model import build
 from crowdwalk.models.pinocchio_model import load
 from crowdwalk.models.posture import walking_posture
 from crowdwalk.planner.params import RobotProfile
-from crowdwalk.planner.plan import SupportPhase
+from crowdwalk.planner.plan import PlanPreview, SupportPhase
 from crowdwalk.sims.body.settings import FullBodySettings
 from crowdwalk.sims.episode.results import BodyVerdict
 from crowdwalk.sims.scenario.crowd import Crowd
@@ -46,7 +46,7 @@ class KinematicEpisodeBody:
         self.fail_time: float | None = None  # when [s]
 
     def advance(self, t_s: float, x: np.ndarray, u: np.ndarray, phase: SupportPhase,
-                plan_at_rest: bool) -> str | None:
+                plan_at_rest: bool, preview: PlanPreview | None = None) -> str | None:
         start = time.perf_counter()
         try:
             self.kin.advance(t_s, x, u, phase)

@@ -39,13 +39,14 @@ from crowdwalk.models.posture import walking_posture
 from crowdwalk.planner.gait import BOTH
 from crowdwalk.planner.lipm import cop
 from crowdwalk.planner.params import RobotProfile
-from crowdwalk.planner.plan import SupportPhase
+from crowdwalk.planner.plan import PlanPreview, SupportPhase
 from crowdwalk.sims.body.ground import GroundContacts
 from crowdwalk.sims.body.log import BodyLog
 from crowdwalk.sims.body.settings import FullBodySettings
 from crowdwalk.sims.body.soles import convex_hull, polygon_margin, rectangle_margin, sole_corners
 from crowdwalk.sims.episode.results import BodyVerdict
 from crowdwalk.sims.scenario.crowd import Crowd
+from crowdwalk.wbc.dynamics_filter import DynamicsFilter
 from crowdwalk.wbc.ik import IkError
 from crowdwalk.wbc.stabilizer import DcmStabilizer
 from crowdwalk.wbc.standing import StandingReference
@@ -81,6 +82,8 @@ class PhysicsBody:
                             for n in (desc.left_sole, desc.right_sole)]
         self.omega = profile.omega
         self.stabilizer = DcmStabilizer(profile.omega, s.dcm) if s.stabilizer else None
+        self.dynamics_filter = (DynamicsFilter(self.tracker, sample_s) if s.dynamics_filter
+                                else None)
         self.q_ik = self.tracker.q0.copy()
         self._c_cmd = np.array([0.0, 0.0, profile.com_height_m])
         self.steps_per_tick = round(s.ik.dt_s / s.physics.timestep_s)
@@ -131,7 +134,7 @@ class PhysicsBody:
 
     # -- one MPC sample ---------------------------------------------------------------------
     def advance(self, t_s: float, x: np.ndarray, u: np.ndarray, phase: SupportPhase,
-                plan_at_rest: bool) -> str | None:
+                plan_at_rest: bool, preview: PlanPreview | None = None) -> str | None:
         """Walk the sample ``[t_s, t_s + T]``; returns "fell" or "diverged" to end it."""
         if self.ended:
             return self.ended
@@ -144,15 +147,22 @@ class PhysicsBody:
             self._landing = (phase.side, phase.centre_m)  # a foot that swung lands here
         self._stance = phase.side
         plan_cop = cop(x, w)  # the plan's CoP at t_s; it moves at u [m/s]
+        dfilter = self.dynamics_filter
+        if dfilter is not None and preview is not None:
+            dfilter.update(t_s, preview, self.standing.offset_m)
         plan_dcm = plan_com + plan_vel / w
         c_cmd = self._c_cmd  # (3,): the IK's CoM target; its height is the profile's
         for i in range(self.ticks_per_sample):
             t = t_s + (i + 1) * dt
             c_ref = plan_com[i] + self.standing.offset_m
+            dcm_ref = plan_dcm[i] + self.standing.offset_m + self.standing.rate_mps / w
+            if dfilter is not None:
+                shift, rate = dfilter.correction(t)
+                c_ref = c_ref + shift
+                dcm_ref = dcm_ref + shift + rate / w
             c_cmd[:2] = c_ref
             if self.stabilizer is not None:
                 com, vel = self._measured  # after the previous tick's physics steps
-                dcm_ref = plan_dcm[i] + self.standing.offset_m + self.standing.rate_mps / w
                 c_cmd[:2] += self.stabilizer.correction(dcm_ref, com, vel)
             w0 = time.perf_counter()
             try:

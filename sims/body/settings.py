@@ -32,6 +32,7 @@ class FullBodySettings:
     #: DCM feedback on the IK's CoM target (``crowdwalk.wbc.stabilizer``); off: the plan alone.
     stabilizer: bool = True
     dcm: DcmFeedback = field(default_factory=DcmFeedback)
+    dynamics_filter: bool = False
     #: Critically damped rate of the CoM reference's move at rest (``crowdwalk.wbc.standing``)
     #: [rad/s].
     standing_rate: float = 4.0

@@ -123,7 +123,8 @@ def run_episode(config: EpisodeConfig, crowd: Crowd | None = None,
         if body_active:
             at_rest = nav.plan is None or nav.executed >= nav.plan.n
             # A body that fell stops here; the reduced model goes on to its own verdict.
-            body_active = not walker.advance(t, x, u, nav.support_phase(), at_rest)
+            body_active = not walker.advance(t, x, u, nav.support_phase(), at_rest,
+                                             nav.preview())
         if watch.collision is not None and not body_active:
             rows = k + 1
             break

@@ -1,0 +1,202 @@
+"""Multibody correction of the CoM reference (a "dynamics filter").
+
+The plan's CoP is the ZMP of a linear inverted pendulum. The whole body moving along the IK's
+targets has another ZMP: its swing leg and its rotations change the centroidal angular
+momentum ``L`` [kg m^2/s], which the pendulum ignores. On flat ground at height 0 the
+multibody ZMP of a motion with CoM ``c`` and mass ``m`` is::
+
+    p_x = c_x - (c_z m c''_x + L'_y) / (m (c''_z + g))
+    p_y = c_y - (c_z m c''_y - L'_x) / (m (c''_z + g))
+
+and its error against the plan's CoP, ``e = p - p_plan``, reaches 15 cm in the sagittal plane
+on Talos, beyond the sole's half length: a body that tracked the IK perfectly would still tip
+its foot. Shifting the CoM reference by ``dc`` shifts the ZMP by about ``dc - dc'' / w^2``
+(the pendulum's own relation), so the shift that cancels ``e`` is the bounded solution of
+``dc - dc'' / w^2 = -e``::
+
+    dc(t) = -(w / 2) int e(s) exp(-w |t - s|) ds,     dc'(t) = (w^2 / 2) int e(s) sgn(t - s) exp(-w |t - s|) ds
+
+a non-causal filter whose kernel falls to 3.5 % within 1 s (``w`` = 3.36 rad/s on Talos).
+
+Online, at every MPC sample, a second IK on its own data rolls the body out over
+``horizon_s`` at coarse ticks of ``tick_s``, from the IK's current configuration, along the
+plan ahead (its CoM, shifted by the correction found so far, and its footsteps), and
+measures the residual error ``e_r`` of that rollout with Pinocchio's centroidal momentum. The
+correction is then updated as ``dc <- dc - K e_r`` (``K`` the filter above, over the
+rollout's errors ahead and the residuals measured over the last ``horizon_s`` behind). The
+ZMP's response to ``dc`` is nearly linear, so one update per sample converges: the body's
+commanded motion is dynamically consistent with the plan to a few millimetres.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from collections import deque
+from dataclasses import dataclass, replace
+
+import numpy as np
+import pinocchio as pin
+
+from crowdwalk.planner.lipm import transitions
+from crowdwalk.planner.params import require
+from crowdwalk.planner.plan import PlanPreview
+from crowdwalk.wbc.ik import DifferentialIk
+from crowdwalk.wbc.tracker import WholeBodyTracker
+
+GRAVITY = 9.81  # [m/s^2]
+
+
+@dataclass(frozen=True)
+class DynamicsFilterSettings:
+    #: How far ahead the rollout looks, and how far back the residuals are kept [s].
+    horizon_s: float = 1.0
+    #: The rollout's IK tick [s]; a multiple of it makes one MPC sample.
+    tick_s: float = 0.025
+    #: Bound on the correction, per axis [m].
+    max_shift_m: float = 0.06
+
+    def __post_init__(self) -> None:
+        require(0 < self.tick_s <= 0.05, "dynamics filter tick_s", "in (0, 0.05] s",
+                self.tick_s)
+        require(self.horizon_s >= 4 * self.tick_s, "dynamics filter horizon_s",
+                ">= 4 ticks", self.horizon_s)
+        require(self.max_shift_m > 0, "dynamics filter max_shift_m", "> 0 m",
+                self.max_shift_m)
+
+
+class DynamicsFilter:
+    """The multibody correction ``dc`` of the CoM reference of ``tracker``'s IK."""
+
+    def __init__(self, tracker: WholeBodyTracker, sample_s: float,
+                 settings: DynamicsFilterSettings | None = None) -> None:
+        self.settings = s = settings or DynamicsFilterSettings()
+        self.tracker = tracker
+        robot = tracker.robot
+        self.model = robot.model
+        self.ik = DifferentialIk(robot, tracker.ik.posture.q_ref,
+                                 replace(tracker.ik.settings, dt_s=s.tick_s))
+        self.data = self.ik.data
+        self.mass = float(sum(i.mass for i in self.model.inertias))
+        self.omega = w = tracker.omega
+        self.height_m = tracker.profile.com_height_m
+        per_sample = round(sample_s / s.tick_s)
+        require(abs(per_sample * s.tick_s - sample_s) < 1e-9, "dynamics filter tick_s",
+                f"a divisor of the sample time {sample_s} s", s.tick_s)
+        self.per_sample = per_sample
+        self.sample_s = sample_s
+        self.n = round(s.horizon_s / s.tick_s)  # rollout nodes ahead
+        a, b = transitions(w, s.tick_s * np.arange(1, per_sample + 1))
+        self._a, self._b = a, b  # (per_sample, 3, 3), (per_sample, 3)
+        # Residuals behind: (time, error (2,)) of the nodes that were executed.
+        self._past: deque[tuple[float, np.ndarray]] = deque(maxlen=self.n)
+        self._times = np.zeros(0)  # the grid of the current correction [s]
+        self._shift = np.zeros((0, 2))  # dc on that grid [m]
+        self._rate = np.zeros((0, 2))  # dc' on that grid [m/s]
+        self._upright = np.eye(3)
+        #: The rollout's own body: it follows the corrected plan alone, without the
+        #: stabiliser's feedback, so that each rollout starts consistent with its targets.
+        self.q = tracker.q0.copy()
+        self.wall_s = 0.0
+
+    # -- the correction at any time --------------------------------------------------------
+    def correction(self, t_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """``dc (2,)`` [m] and ``dc' (2,)`` [m/s] at ``t_s``, interpolated on the grid."""
+        times = self._times
+        if times.size == 0:
+            return np.zeros(2), np.zeros(2)
+        dc = np.array([np.interp(t_s, times, self._shift[:, 0]),
+                       np.interp(t_s, times, self._shift[:, 1])])
+        rate = np.array([np.interp(t_s, times, self._rate[:, 0]),
+                         np.interp(t_s, times, self._rate[:, 1])])
+        return dc, rate
+
+    # -- one update per MPC sample ---------------------------------------------------------
+    def update(self, t_s: float, preview: PlanPreview, offset_m: np.ndarray) -> None:
+        """Roll out from ``t_s`` along ``preview`` (the CoM shifted by the standing
+        ``offset_m (2,)`` as well) and update the correction."""
+        w0 = time.perf_counter()
+        times, plan_com = self._plan_nodes(t_s, preview)
+        n = times.size
+        dc_prev = np.empty((n, 2))
+        for k in (0, 1):
+            dc_prev[:, k] = (np.interp(times, self._times, self._shift[:, k])
+                             if self._times.size else 0.0)
+        com, momentum = self._rollout(t_s, preview, times, plan_com + dc_prev + offset_m)
+        residual = self._momentum_zmp(com, momentum)  # at rollout nodes 1..n-1
+        inner = times[2:-1]
+        # The errors behind (the nodes the rollout's body went through) and ahead.
+        past = [(tp, e) for tp, e in self._past if tp < inner[0] - 1e-9]
+        all_t = np.concatenate([[tp for tp, _ in past], inner])
+        all_e = np.vstack([*(e for _, e in past), residual]) if past else residual
+        w = self.omega
+        lag = times[:, None] - all_t[None, :]  # (n, m)
+        kern = np.exp(-w * np.abs(lag)) * self.settings.tick_s
+        shift = -(w / 2) * (kern @ all_e)
+        rate = (w * w / 2) * ((np.sign(lag) * kern) @ all_e)
+        bound = self.settings.max_shift_m
+        self._times, self._shift, self._rate = times, np.clip(shift, -bound, bound), rate
+        for k in range(min(self.per_sample, inner.size)):
+            self._past.append((float(inner[k]), residual[k].copy()))
+        self.wall_s += time.perf_counter() - w0
+
+    def _plan_nodes(self, t_s: float, preview: PlanPreview):
+        """Node times ``(n + 2,)``, node ``i`` at ``t_s + (i - 1) tick``, and the plan's CoM
+        ``(n + 2, 2)`` there: node 1 is now, node 0 one tick back (first order)."""
+        n, per = self.n, self.per_sample
+        dt = self.settings.tick_s
+        times = t_s + dt * np.arange(-1, n + 1)
+        com = np.empty((n + 2, 2))
+        x0, _, _ = preview.sample(0)
+        com[0] = x0[:, 0] - dt * x0[:, 1]
+        com[1] = x0[:, 0]
+        for j in range(-(-n // per)):
+            x, u, _ = preview.sample(j)
+            states = self._a @ x.T + self._b[:, :, None] * u  # (per, 3, 2)
+            start = 2 + j * per
+            m = min(per, n + 2 - start)
+            com[start:start + m] = states[:m, 0]
+        return times, com
+
+    def _rollout(self, t_s, preview, times, com_targets):
+        """The IK rolled out over the nodes; CoM ``(n + 1, 3)`` at nodes 0..n and the
+        centroidal momentum ``(n, 6)`` over each tick. The rollout's body moves on to its
+        configuration at the end of the sample."""
+        ik, model, data = self.ik, self.model, self.data
+        feet = copy.deepcopy(self.tracker.feet)
+        n, per = self.n, self.per_sample
+        com = np.empty((n + 1, 3))
+        momentum = np.empty((n, 6))
+        q = self.q
+        com[0] = pin.centerOfMass(model, data, q)
+        target = np.array([0.0, 0.0, self.height_m])
+        for i in range(n):
+            t = times[i + 2]
+            _, _, phase = preview.sample(i // per)
+            targets = feet.targets(t, phase)
+            target[:2] = com_targets[i + 2]
+            ik.com.set_target(target)
+            ik.left.set_target(pin.SE3(self._upright, targets.left_m))
+            ik.right.set_target(pin.SE3(self._upright, targets.right_m))
+            v = ik.velocity(q, t)
+            pin.computeCentroidalMomentum(model, data, q, v)
+            momentum[i] = data.hg.vector
+            q = pin.integrate(model, q, v * self.settings.tick_s)
+            com[i + 1] = pin.centerOfMass(model, data, q)
+            if i + 1 == per:
+                self.q = q
+        return com, momentum
+
+    def _momentum_zmp(self, com: np.ndarray, momentum: np.ndarray) -> np.ndarray:
+        """The part ``(n - 1, 2)`` [m] of the multibody ZMP that the pendulum's reading
+        ``c - c_z c'' / g`` of the same CoM motion misses, at the inner nodes 1..n-1."""
+        dt = self.settings.tick_s
+        acc = (com[2:] - 2 * com[1:-1] + com[:-2]) / dt**2  # (n - 1, 3)
+        dl = (momentum[1:, 3:] - momentum[:-1, 3:]) / dt  # about the CoM, at nodes 1..n-1
+        cz = com[1:-1, 2]
+        fz = self.mass * (acc[:, 2] + GRAVITY)
+        lipm = cz / GRAVITY
+        e = np.empty((cz.size, 2))
+        e[:, 0] = -(cz * self.mass * acc[:, 0] + dl[:, 1]) / fz + lipm * acc[:, 0]
+        e[:, 1] = -(cz * self.mass * acc[:, 1] - dl[:, 0]) / fz + lipm * acc[:, 1]
+        return e

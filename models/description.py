@@ -36,6 +36,9 @@ class RobotDescription:
     actuator_groups: tuple[tuple[str, tuple[str, ...], float], ...]
     #: Robot's walking CoM height above the soles [m] (see ``crowdwalk.models.profile``).
     walking_com_height_m: float
+    #: Ankle joints of each sole (left, right), each (pitch about y, roll about x): the
+    #: stabiliser's foot damping turns them.
+    ankle_joints: tuple[tuple[str, str], tuple[str, str]]
 
 
 TALOS = RobotDescription(
@@ -60,6 +63,8 @@ TALOS = RobotDescription(
         ("grippers", ("gripper_",), 50.0),
     ),
     walking_com_height_m=0.87,
+    ankle_joints=(("leg_left_5_joint", "leg_left_6_joint"),
+                  ("leg_right_5_joint", "leg_right_6_joint")),
 )
 
 ROBOTS: dict[str, RobotDescription] = {"talos": TALOS}

@@ -158,17 +158,20 @@ class WholeBodyTracker:
         return np.array([c[0], c[1], self.profile.com_height_m])
 
     def set_targets(self, t_s: float, com_m: np.ndarray, phase: SupportPhase,
-                    plan_com_m: np.ndarray | None = None) -> FootTargets:
+                    plan_com_m: np.ndarray | None = None,
+                    heights_m: np.ndarray | None = None) -> FootTargets:
         """Targets of the tick that ends at ``t_s``; checks them before the IK sees them.
 
         ``plan_com_m`` (x, y) is the plan's CoM when ``com_m`` is a corrected target (the
-        stabiliser's); footsteps are checked for reach against the plan.
+        stabiliser's); footsteps are checked for reach against the plan. ``heights_m (2,)``
+        raises the soles' targets (left, right) [m].
         """
         if not np.all(np.isfinite(com_m)):
             raise IkError(f"com task: plan CoM is not finite at t = {t_s:.3f} s", "com")
         feet = self.feet.targets(t_s, phase)
         self.ik.com.set_target(com_m)
-        for task, pos in ((self.ik.left, feet.left_m), (self.ik.right, feet.right_m)):
+        for k, (task, pos) in enumerate(((self.ik.left, feet.left_m),
+                                         (self.ik.right, feet.right_m))):
             if not np.isfinite(pos).all():
                 raise IkError(f"{task.name} task: footstep is not finite at t = {t_s:.3f} s",
                               task.name)
@@ -180,5 +183,8 @@ class WholeBodyTracker:
                     f"{task.name} task: footstep ({pos[0]:.3f}, {pos[1]:.3f}) m is out of "
                     f"reach at t = {t_s:.3f} s ({reach:.2f} m from the CoM, leg "
                     f"{self._hip_reach:.2f} m)", task.name)
+            if heights_m is not None:
+                pos = pos.copy()
+                pos[2] += heights_m[k]
             task.set_target(pin.SE3(self._upright, pos))
         return feet

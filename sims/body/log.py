@@ -19,6 +19,8 @@ class BodyLog:
     zmp_margin: list = field(default_factory=list)
     #: Single support: measured ZMP minus the plan's CoP, (2,) [m] per tick.
     zmp_error: list = field(default_factory=list)
+    #: The estimated CoM's horizontal distance to MuJoCo's [m] per tick.
+    estimate_error: list = field(default_factory=list)
     last_zmp: np.ndarray | None = None
     # The first pedestrian contact.
     contact_time: float | None = None

@@ -42,13 +42,16 @@ from crowdwalk.planner.params import RobotProfile
 from crowdwalk.planner.plan import PlanPreview, SupportPhase
 from crowdwalk.sims.body.ground import GroundContacts
 from crowdwalk.sims.body.log import BodyLog
+from crowdwalk.sims.body.sensing import Sensors
 from crowdwalk.sims.body.settings import FullBodySettings
 from crowdwalk.sims.body.soles import convex_hull, polygon_margin, rectangle_margin, sole_corners
 from crowdwalk.sims.episode.results import BodyVerdict
 from crowdwalk.sims.scenario.crowd import Crowd
 from crowdwalk.wbc.dynamics_filter import DynamicsFilter
+from crowdwalk.wbc.estimation import FloatingBaseEstimator
 from crowdwalk.wbc.ik import IkError
 from crowdwalk.wbc.stabilizer import DcmStabilizer
+from crowdwalk.wbc.stabilizer.full import FullStabilizer
 from crowdwalk.wbc.standing import StandingReference
 from crowdwalk.wbc.tracker import WholeBodyTracker
 
@@ -84,6 +87,18 @@ class PhysicsBody:
         self.stabilizer = DcmStabilizer(profile.omega, s.dcm) if s.stabilizer else None
         self.dynamics_filter = (DynamicsFilter(self.tracker, sample_s) if s.dynamics_filter
                                 else None)
+        self.sensors = Sensors(self.mj, self.jmap)
+        self.estimator = FloatingBaseEstimator(self.robot, self.tracker.q0,
+                                               s.gains.contact_force_n, s.ik.dt_s)
+        self.full = (FullStabilizer(profile.omega, desc.sole_size_m, s.ik.dt_s, s.gains)
+                     if s.full else None)
+        model = self.robot.model
+        self._ankles = np.array([model.joints[model.getJointId(n)].idx_q
+                                 for side in desc.ankle_joints for n in side])
+        self._q_send = self.tracker.q0.copy()
+        self._wrench = np.zeros((2, 6))
+        self._planned_contact = (True, True)
+        self._ik_soles = np.zeros((2, 3))  # the IK's sole targets of the last tick [m]
         self.q_ik = self.tracker.q0.copy()
         self._c_cmd = np.array([0.0, 0.0, profile.com_height_m])
         self.steps_per_tick = round(s.ik.dt_s / s.physics.timestep_s)
@@ -161,19 +176,36 @@ class PhysicsBody:
                 c_ref = c_ref + shift
                 dcm_ref = dcm_ref + shift + rate / w
             c_cmd[:2] = c_ref
-            if self.stabilizer is not None:
+            heights = None
+            if self.full is not None:
+                est = self.estimator
+                p_ref = plan_cop + (i + 1) * dt * u + self.standing.offset_m
+                cmd = self.full.command(c_ref, dcm_ref, p_ref, est.com, est.com_vel,
+                                        self._wrench, est.world_from_soles,
+                                        self._planned_contact)
+                c_cmd[:2] = cmd.com_m
+                heights = cmd.height_m
+            elif self.stabilizer is not None:
                 com, vel = self._measured  # after the previous tick's physics steps
                 c_cmd[:2] += self.stabilizer.correction(dcm_ref, com, vel)
             w0 = time.perf_counter()
             try:
-                feet = tr.set_targets(t, c_cmd, phase, plan_com_m=c_ref)
+                feet = tr.set_targets(t, c_cmd, phase, plan_com_m=c_ref, heights_m=heights)
                 self.q_ik, _ = tr.ik.step(self.q_ik, t)
             except IkError as e:
                 return self._end("diverged", f"IK failed: {e}", t)
+            self._planned_contact = (feet.left_contact, feet.right_contact)
+            self._ik_soles[0], self._ik_soles[1] = feet.left_m, feet.right_m
             self.standing.update(dt, plan_com[i], plan_dcm[i], feet, phase, plan_at_rest,
                                  self._real_sole(phase.side))
             w1 = time.perf_counter()
-            self._send(self.q_ik)
+            if self.full is not None:
+                q_send = self._q_send
+                q_send[:] = self.q_ik
+                q_send[self._ankles] += self.full.out.ankle_rad.ravel()
+                self._send(q_send)
+            else:
+                self._send(self.q_ik)
             t_tick = t - dt
             if s.push is not None:
                 on = s.push.time_s - 1e-9 <= t_tick < s.push.time_s + s.push.duration_s - 1e-9
@@ -248,6 +280,10 @@ class PhysicsBody:
             return self._end("diverged", f"MuJoCo state not finite or exploding at t = {t:.3f} s",
                              t)
         com, vel = self._measured = self.com_state()
+        sensors = self.sensors
+        self._wrench = wrench = sensors.soles(d)
+        self.estimator.update(*sensors.joints(d), *sensors.imu(d), wrench, self._ik_soles)
+        self.log.estimate_error.append(math.hypot(*(self.estimator.com[:2] - com[:2])))
         log.com_error.append(math.hypot(com[0] - c_ref[0], com[1] - c_ref[1]))
         base_z = d.qpos[2]
         tilt = math.acos(min(1.0, max(-1.0, d.xmat[self.torso][8])))

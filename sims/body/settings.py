@@ -9,6 +9,7 @@ from crowdwalk.models.mujoco_model import PhysicsSettings
 from crowdwalk.planner.params import require
 from crowdwalk.wbc.ik import IkSettings
 from crowdwalk.wbc.stabilizer import DcmFeedback
+from crowdwalk.wbc.stabilizer.full import StabilizerGains
 
 
 @dataclass(frozen=True)
@@ -33,6 +34,8 @@ class FullBodySettings:
     stabilizer: bool = True
     dcm: DcmFeedback = field(default_factory=DcmFeedback)
     dynamics_filter: bool = False
+    full: bool = False
+    gains: StabilizerGains = field(default_factory=StabilizerGains)
     #: Critically damped rate of the CoM reference's move at rest (``crowdwalk.wbc.standing``)
     #: [rad/s].
     standing_rate: float = 4.0

@@ -1,0 +1,126 @@
+"""The floating base as a position-controlled humanoid measures it.
+
+From the joint encoders (positions and rates), the base IMU (orientation and angular
+velocity, in the base's axes) and the soles' force sensors (which soles carry weight), and
+nothing else. Kinematic odometry anchored to the stance soles:
+
+- a sole that starts carrying more than ``contact_force_n`` is anchored where the IK put
+  it (the control model's sole, ``anchors_m``), its centre of pressure on the floor (height
+  0). The estimate is thus the real body placed on the IK's footholds: what it measures is
+  the body's state relative to its stance soles, which balance depends on, and a sole's slip
+  does not accumulate into it as kinematic odometry would. A loaded sole does
+  not slip, to first order, but it may roll about an edge: while it is loaded, the point of
+  its centre of pressure stays where it is in the world as the sole turns
+  (``origin += (R_before - R_now) cop_local``), so that a sole tipping about its toe rises
+  about its toe;
+- the base's orientation is the IMU's; its position is the mean, weighted by the soles'
+  vertical forces, of ``anchor_s - world_from_base.R base_from_sole_s.p`` over the anchored
+  soles;
+- the base's linear velocity makes the anchored soles' velocities zero (same weights).
+
+The CoM and its velocity then follow from Pinocchio's model at the estimated state. The
+velocity is low-passed (first order, ``velocity_filter_s``): the joint rates carry the
+position servos' vibration at the tick rate, which a feedback on the raw value would amplify.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from crowdwalk.models.pinocchio_model import PinocchioRobot
+
+
+class FloatingBaseEstimator:
+    """Base pose, velocity and CoM of ``robot`` from its sensors; starts at ``q0 (nq,)``."""
+
+    def __init__(self, robot: PinocchioRobot, q0: np.ndarray, contact_force_n: float,
+                 dt_s: float, velocity_filter_s: float = 0.02,
+                 anchor_time_s: float = 0.3) -> None:
+        self.model = robot.model
+        self.data = robot.data()
+        self.soles = (robot.left_sole, robot.right_sole)
+        self.contact_force_n = contact_force_n
+        self.q = q0.copy()  # (nq,): the estimated configuration
+        self.v = np.zeros(self.model.nv)  # (nv,): base velocity in the base's axes, rates
+        #: World position (3,) [m] of each anchored sole's frame; None in the air.
+        self.anchors: list[np.ndarray | None] = [None, None]
+        pin.framesForwardKinematics(self.model, self.data, self.q)
+        self._rotations = [self.data.oMf[f].rotation.copy() for f in self.soles]
+        for k in (0, 1):
+            p = self.data.oMf[self.soles[k]].translation.copy()
+            p[2] = 0.0
+            self.anchors[k] = p
+        self._blend = 1.0 - np.exp(-dt_s / velocity_filter_s)
+        self._anchor_blend = 1.0 - np.exp(-dt_s / anchor_time_s)
+        self.com = pin.centerOfMass(self.model, self.data, self.q).copy()
+        self.com_vel = np.zeros(3)
+        #: Each sole's estimated (position (3,), rotation (3, 3)) in the world.
+        self.world_from_soles = [(self.data.oMf[f].translation.copy(),
+                                  self.data.oMf[f].rotation.copy()) for f in self.soles]
+
+    def update(self, joints_q: np.ndarray, joints_v: np.ndarray, quat_wxyz: np.ndarray,
+               gyro: np.ndarray, wrench: np.ndarray, anchors_m: np.ndarray) -> None:
+        """One measurement: joint positions ``(nq - 7,)`` [rad] and rates ``(nv - 6,)``
+        [rad/s] in Pinocchio's order, the IMU's orientation ``(4,)`` (w, x, y, z) and angular
+        velocity ``(3,)`` [rad/s], and the floor's wrench on each sole ``(2, 6)`` (force [N],
+        torque [N m], sole axes); ``anchors_m (2, 3)``: the IK's soles [m]."""
+        forces_z = wrench[:, 2]
+        model, data, q, v = self.model, self.data, self.q, self.v
+        q[7:] = joints_q
+        q[3:6], q[6] = quat_wxyz[1:], quat_wxyz[0]
+        v[3:6] = gyro
+        v[6:] = joints_v
+        v[:3] = 0.0
+        base = q[:3].copy()
+        q[:3] = 0.0  # sole positions relative to the base, in world axes
+        pin.forwardKinematics(model, data, q, v)
+        pin.updateFramePlacements(model, data)
+        loaded = [forces_z[k] > self.contact_force_n for k in (0, 1)]
+        relative = [data.oMf[f].translation.copy() for f in self.soles]
+        for k in (0, 1):
+            rotation_k = data.oMf[self.soles[k]].rotation
+            if loaded[k]:
+                f = forces_z[k]
+                cop = np.array([-wrench[k, 4] / f, wrench[k, 3] / f, 0.0])
+                if self.anchors[k] is None:
+                    p = base + relative[k]
+                    p[2] = -(rotation_k @ cop)[2]  # the CoP on the floor
+                    self.anchors[k] = p
+                else:
+                    self.anchors[k] += (self._rotations[k] - rotation_k) @ cop
+                    self.anchors[k][:2] += self._anchor_blend * (anchors_m[k][:2]
+                                                                 - self.anchors[k][:2])
+            else:
+                self.anchors[k] = None
+            self._rotations[k][:] = rotation_k
+        weights = [max(forces_z[k], 0.0) if self.anchors[k] is not None else 0.0
+                   for k in (0, 1)]
+        total = weights[0] + weights[1]
+        rotation = data.oMi[1].rotation
+        if total > 0:
+            position = np.zeros(3)
+            velocity = np.zeros(3)  # of the base, world axes
+            for k in (0, 1):
+                if weights[k] > 0:
+                    position += weights[k] * (self.anchors[k] - relative[k])
+                    # The sole's velocity with the base's linear velocity at zero.
+                    sole = pin.getFrameVelocity(model, data, self.soles[k],
+                                                pin.LOCAL_WORLD_ALIGNED).linear
+                    velocity -= weights[k] * sole
+            q[:3] = position / total
+            v[:3] = rotation.T @ (velocity / total)
+        else:  # in the air: carry on at the last velocity
+            q[:3] = base
+        for k in (0, 1):
+            self.world_from_soles[k][0][:] = q[:3] + relative[k]
+            self.world_from_soles[k][1][:] = data.oMf[self.soles[k]].rotation
+        com, com_vel = _com(model, data, q, v)
+        self.com[:] = com
+        self.com_vel += self._blend * (com_vel - self.com_vel)
+
+
+def _com(model: pin.Model, data: pin.Data, q: np.ndarray,
+         v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    pin.centerOfMass(model, data, q, v)
+    return data.com[0], data.vcom[0]

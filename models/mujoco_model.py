@@ -12,6 +12,7 @@ What the builder does to the URDF, and why:
   thick, its bottom face on the sole frame) with friction 1.
 - Contacts: the robot collides with the floor and with pedestrians, never with itself;
   pedestrians touch only the robot (contype/conaffinity bits below).
+- Sensors (``SENSORS``): force/torque at each sole, an IMU on the base.
 - Position servos on every actuated joint: kp from the description's groups (3e4 on legs and
   torso, 500 on arms, 100 on the head, 50 on the grippers), ``dampratio`` 1; joint damping
   1, frictionloss 1, armature 0.1 (legs, torso) or 0.01; time step 1 ms, implicitfast
@@ -69,6 +70,8 @@ class MujocoRobot:
     pedestrian_mocap: np.ndarray  # (Z,) mocap ids
     pedestrian_geoms: np.ndarray  # (Z,) geom ids
     body_of_geom_name: list[str] = field(default_factory=list)
+    #: ``sensordata`` address of each of ``SENSORS``.
+    sensor_adr: dict[str, int] = field(default_factory=dict)
 
     def data(self) -> mujoco.MjData:
         return mujoco.MjData(self.model)
@@ -125,8 +128,30 @@ def build_spec(desc: RobotDescription, pedestrians: int = 0,
         act.set_to_position(kp=group[2], dampratio=ph.dampratio)
         act.ctrllimited = True
         act.ctrlrange = joint.range
+    _add_sensors(spec, desc)
     add_pedestrians(spec, pedestrians, PEDESTRIAN_BITS)
     return spec
+
+
+#: The sensors a position-controlled humanoid carries, in ``sensordata`` order: a 6-axis
+#: force/torque sensor at each sole frame (between the sole and the ankle link, in the sole's
+#: axes), and an IMU on the base (orientation and angular velocity, in the base's axes).
+SENSORS = ("left_force", "left_torque", "right_force", "right_torque", "imu_quat", "imu_gyro")
+
+
+def _add_sensors(spec: mujoco.MjSpec, desc: RobotDescription) -> None:
+    site = mujoco.mjtObj.mjOBJ_SITE
+    for side, sole in (("left", desc.left_sole), ("right", desc.right_sole)):
+        spec.body(sole).add_site(name=f"{side}_ft")
+        spec.add_sensor(name=f"{side}_force", type=mujoco.mjtSensor.mjSENS_FORCE,
+                        objtype=site, objname=f"{side}_ft")
+        spec.add_sensor(name=f"{side}_torque", type=mujoco.mjtSensor.mjSENS_TORQUE,
+                        objtype=site, objname=f"{side}_ft")
+    spec.body(desc.root_link).add_site(name="imu")
+    spec.add_sensor(name="imu_quat", type=mujoco.mjtSensor.mjSENS_FRAMEQUAT, objtype=site,
+                    objname="imu")
+    spec.add_sensor(name="imu_gyro", type=mujoco.mjtSensor.mjSENS_GYRO, objtype=site,
+                    objname="imu")
 
 
 def _group(desc: RobotDescription, joint: str) -> tuple[str, tuple[str, ...], float]:
@@ -163,4 +188,5 @@ def build(desc: RobotDescription, pedestrians: int = 0,
         pedestrian_mocap=np.array([model.body_mocapid[b] for b in ped_bodies], dtype=int),
         pedestrian_geoms=ped_geoms,
         body_of_geom_name=[model.body(model.geom_bodyid[g]).name for g in range(model.ngeom)],
+        sensor_adr={n: int(model.sensor_adr[model.sensor(n).id]) for n in SENSORS},
     )

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from crowdwalk.planner.gait import BOTH, GaitState, Kind, Schedule
-from crowdwalk.planner.lipm import capture_point, cop
+from crowdwalk.planner.lipm import capture_point, cop, transition
 from crowdwalk.planner.params import MpcSettings
 
 
@@ -150,7 +150,8 @@ class PlanPreview:
 
     Sample ``j`` of the preview is the plan's sample ``executed + j``: its state ``(2, 3)``,
     its CoP velocity ``(2,)`` [m/s] and its support phase. Past the plan's end the robot stands
-    captured: the terminal state, no CoP motion, the last support.
+    captured: the CoP stays where it is and the terminal state moves on by the pendulum's own
+    transition (the CoM converges to the capture point), on the last support.
     """
 
     plan: Plan
@@ -162,4 +163,8 @@ class PlanPreview:
         plan = self.plan
         if k < plan.n:
             return plan.states[k], plan.cop_rate[k], plan.support_phase(k, self.settings)
-        return plan.states[plan.n], np.zeros(2), plan.support_phase(k, self.settings)
+        a, _ = transition(plan.omega, plan.sample_s)
+        x = plan.states[plan.n]
+        for _ in range(k - plan.n):
+            x = x @ a.T
+        return x, np.zeros(2), plan.support_phase(k, self.settings)

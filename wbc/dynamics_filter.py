@@ -14,18 +14,23 @@ its foot. Shifting the CoM reference by ``dc`` shifts the ZMP by about ``dc - dc
 (the pendulum's own relation), so the shift that cancels ``e`` is the bounded solution of
 ``dc - dc'' / w^2 = -e``::
 
-    dc(t) = -(w / 2) int e(s) exp(-w |t - s|) ds,     dc'(t) = (w^2 / 2) int e(s) sgn(t - s) exp(-w |t - s|) ds
+    dc(t) = -(w / 2) int e(s) exp(-w |t - s|) ds
 
-a non-causal filter whose kernel falls to 3.5 % within 1 s (``w`` = 3.36 rad/s on Talos).
+a non-causal filter whose kernel falls to 3.5 % within 1 s (``w`` = 3.36 rad/s on Talos);
+``dc'`` is the same integral with the kernel ``(w^2 / 2) sgn(t - s) exp(-w |t - s|)``.
 
-Online, at every MPC sample, a second IK on its own data rolls the body out over
-``horizon_s`` at coarse ticks of ``tick_s``, from the IK's current configuration, along the
-plan ahead (its CoM, shifted by the correction found so far, and its footsteps), and
-measures the residual error ``e_r`` of that rollout with Pinocchio's centroidal momentum. The
-correction is then updated as ``dc <- dc - K e_r`` (``K`` the filter above, over the
-rollout's errors ahead and the residuals measured over the last ``horizon_s`` behind). The
-ZMP's response to ``dc`` is nearly linear, so one update per sample converges: the body's
-commanded motion is dynamically consistent with the plan to a few millimetres.
+Online, at every MPC sample, a second IK on its own data rolls a shadow body out over
+``horizon_s`` at coarse ticks of ``tick_s``, along the plan ahead (its CoM shifted by the
+correction found so far, and its footsteps), and measures with Pinocchio's centroidal
+momentum the part ``eps`` of that motion's multibody ZMP that the pendulum's reading
+``c - c_z c'' / g`` misses: the angular momentum's, ``-L'_y / (m g)`` sagittally. The
+pendulum's reading of the corrected CoM is ``p_plan + dc - dc'' / w^2``, so ``dc = -K eps``
+(``K`` the filter above, over the errors ahead and those the shadow body went through over
+the last ``horizon_s``) makes the whole motion's ZMP the plan's CoP. ``eps`` depends little
+on ``dc`` and is measured on the corrected motion, so no iteration is needed. The shadow
+body moves on one sample per update and never sees the stabiliser's feedback: each rollout
+starts where the last one's first sample ended, consistent with its targets. The kernel's
+tail beyond the horizon is dropped; over 0.8 s instead of 1 s the crowd-free walk falls.
 """
 
 from __future__ import annotations
@@ -63,6 +68,17 @@ class DynamicsFilterSettings:
                 ">= 4 ticks", self.horizon_s)
         require(self.max_shift_m > 0, "dynamics filter max_shift_m", "> 0 m",
                 self.max_shift_m)
+
+
+def cancelling_shift(times_s: np.ndarray, error_times_s: np.ndarray, error_m: np.ndarray,
+                     omega: float, step_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """The bounded solution of ``dc - dc'' / w^2 = -e`` at ``times_s (n,)``: ``dc (n, 2)``
+    [m] and ``dc' (n, 2)`` [m/s], from the ZMP errors ``error_m (m, 2)`` [m] sampled every
+    ``step_s`` [s] at ``error_times_s (m,)`` (a rectangle rule over the samples)."""
+    lag = times_s[:, None] - error_times_s[None, :]
+    kern = np.exp(-omega * np.abs(lag)) * step_s
+    return (-(omega / 2) * (kern @ error_m),
+            (omega * omega / 2) * ((np.sign(lag) * kern) @ error_m))
 
 
 class DynamicsFilter:
@@ -129,11 +145,7 @@ class DynamicsFilter:
         past = [(tp, e) for tp, e in self._past if tp < inner[0] - 1e-9]
         all_t = np.concatenate([[tp for tp, _ in past], inner])
         all_e = np.vstack([*(e for _, e in past), residual]) if past else residual
-        w = self.omega
-        lag = times[:, None] - all_t[None, :]  # (n, m)
-        kern = np.exp(-w * np.abs(lag)) * self.settings.tick_s
-        shift = -(w / 2) * (kern @ all_e)
-        rate = (w * w / 2) * ((np.sign(lag) * kern) @ all_e)
+        shift, rate = cancelling_shift(times, all_t, all_e, self.omega, self.settings.tick_s)
         bound = self.settings.max_shift_m
         self._times, self._shift, self._rate = times, np.clip(shift, -bound, bound), rate
         for k in range(min(self.per_sample, inner.size)):

@@ -14,6 +14,7 @@ from crowdwalk.models.posture import walking_posture
 from crowdwalk.planner import Navigator, WalkingMpc
 from crowdwalk.planner.qp import DaqpBackend, ProxsuiteBackend, QpBackend, QpProblem, QpResult
 from crowdwalk.sims.body.factory import full_body
+from crowdwalk.sims.body.settings import FullBodySettings
 from crowdwalk.sims.episode.loop import run_episode
 from crowdwalk.sims.scenario.config import EpisodeConfig
 from crowdwalk.sims.scenario.crowd import wall
@@ -166,20 +167,29 @@ def bench_wbc(seconds: float = 10.0) -> dict:
             "assembly_ms": float(np.median(asm) * 1e3), "solve_ms": float(np.median(sol) * 1e3)}
 
 
-def bench_fullbody(seconds: float = 10.0) -> dict:
-    """Real-time factor of a crowd-free full-body walk, split into physics, IK and the rest."""
+def bench_fullbody(seconds: float = 10.0, repeats: int = 2) -> dict:
+    """Real-time factor of a crowd-free full-body walk, split into physics, IK, the dynamics
+    filter and the rest; without and with the dynamics filter, alternately."""
     print(f"machine: {machine()}")
     config = EpisodeConfig(M=4, Z=0, profile="talos", duration=seconds)
-    r = run_episode(config, body=full_body(config))
-    b = r.summary.body
-    wall = r.summary.wall_s - b.setup_s
-    planning = sum(rec.wall_s for rec in r.replans)
-    rest = wall - b.physics_s - b.ik_s - planning
-    print(f"{seconds:.0f} s crowd-free walk on Talos (1 ms physics, 200 Hz IK), fell: {b.fell}")
-    print(f"  set-up {b.setup_s:.2f} s (models, walking posture, settling), then")
-    print(f"  wall {wall:.2f} s: physics {b.physics_s:.2f} s, IK {b.ik_s:.2f} s, "
-          f"planning {planning:.3f} s, checks and logging {rest:.2f} s")
-    print(f"  real-time factor {b.realtime_factor:.2f} (physics alone "
-          f"{seconds / b.physics_s:.1f})")
-    return {"realtime_factor": b.realtime_factor, "physics_s": b.physics_s, "ik_s": b.ik_s,
-            "planning_s": planning, "wall_s": wall, "setup_s": b.setup_s}
+    out: dict[str, list[dict]] = {"dcm": [], "dcm+filter": []}
+    for _ in range(repeats):
+        for name, flt in (("dcm", False), ("dcm+filter", True)):
+            r = run_episode(config, body=full_body(
+                config, settings=FullBodySettings(dynamics_filter=flt)))
+            b = r.summary.body
+            wall = r.summary.wall_s - b.setup_s
+            planning = sum(rec.wall_s for rec in r.replans)
+            filter_s = r.body.dynamics_filter.wall_s if flt else 0.0
+            rest = wall - b.physics_s - b.ik_s - planning - filter_s
+            print(f"{name}: {seconds:.0f} s crowd-free walk on Talos (1 ms physics, 200 Hz IK), "
+                  f"fell: {b.fell}")
+            print(f"  set-up {b.setup_s:.2f} s, then wall {wall:.2f} s: physics "
+                  f"{b.physics_s:.2f} s, IK {b.ik_s:.2f} s, dynamics filter {filter_s:.2f} s, "
+                  f"planning {planning:.3f} s, checks and logging {rest:.2f} s")
+            print(f"  real-time factor {b.realtime_factor:.2f} (physics alone "
+                  f"{seconds / b.physics_s:.1f})")
+            out[name].append({"realtime_factor": b.realtime_factor, "physics_s": b.physics_s,
+                              "ik_s": b.ik_s, "filter_s": filter_s, "planning_s": planning,
+                              "wall_s": wall, "setup_s": b.setup_s})
+    return out

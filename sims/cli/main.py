@@ -210,7 +210,10 @@ def _cmd_episode(args: argparse.Namespace) -> int:
                              "has no feedback)")
         if args.push is not None and (not args.fullbody or args.kinematic):
             raise ValueError("--push: expected together with --fullbody, in physics")
-        settings = FullBodySettings(push=parse_push(args.push)) if args.push else None
+        if args.dynamics_filter and (not args.fullbody or args.kinematic):
+            raise ValueError("--dynamics-filter: expected together with --fullbody, in physics")
+        settings = FullBodySettings(push=parse_push(args.push) if args.push else None,
+                                    dynamics_filter=args.dynamics_filter)
         default_profile = "talos" if args.fullbody else "paper"
         config = EpisodeConfig(M=args.M, Z=args.Z, seed=args.seed, pos_unc=args.pos_unc,
                                vel_unc=args.vel_unc, duration=args.duration, phase=args.phase,

@@ -82,6 +82,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="walk the plans with Talos in MuJoCo (default profile: talos)")
     ep.add_argument("--no-stabilizer", action="store_true",
                     help="full body: no DCM feedback, the plan alone")
+    ep.add_argument("--dynamics-filter", action="store_true",
+                    help="full body: correct the CoM reference for the body's angular momentum "
+                         "(crowdwalk.wbc.dynamics_filter)")
     ep.add_argument("--kinematic", action="store_true",
                     help="full body without physics: the IK on its own model")
     ep.add_argument("--push", default=None, metavar="FX,FY[,FZ]@T",

@@ -1,0 +1,65 @@
+"""The physics body's sensors, and the dynamics filter's effect on its soles (MuJoCo)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from crowdwalk.sims.body.factory import full_body
+from crowdwalk.sims.body.sensing import Sensors
+from crowdwalk.sims.body.settings import FullBodySettings
+from crowdwalk.sims.episode.loop import run_episode
+from crowdwalk.sims.scenario.config import EpisodeConfig
+from crowdwalk.sims.scenario.crowd import Crowd
+
+pytestmark = pytest.mark.fullbody
+
+GRAVITY = 9.81
+
+
+def _standing_body():
+    config = EpisodeConfig(M=4, Z=0, duration=1.0, profile="talos")
+    empty = Crowd(np.zeros((0, 2)), np.zeros((0, 2)))
+    return full_body(config)(empty)
+
+
+def test_sole_sensors_carry_the_weight_at_the_contact_zmp():
+    """Standing: the soles' force sensors sum to the robot's weight (within 2 %), and the
+    ZMP from their torques is the centre of pressure of MuJoCo's contact forces (1 mm)."""
+    body = _standing_body()
+    sensors = Sensors(body.mj, body.jmap)
+    wrench = sensors.soles(body.d)
+    mass = float(sum(i.mass for i in body.robot.model.inertias))
+    assert wrench[:, 2].sum() == pytest.approx(mass * GRAVITY, rel=0.02)
+    zmp = np.zeros(2)
+    for k, b in enumerate(body.sole_bodies):
+        local = np.array([-wrench[k, 4] / wrench[k, 2], wrench[k, 3] / wrench[k, 2], 0.0])
+        world = body.d.xpos[b] + body.d.xmat[b].reshape(3, 3) @ local
+        zmp += wrench[k, 2] * world[:2]
+    zmp /= wrench[:, 2].sum()
+    _, _, contact_zmp = body.ground.read(body.d)
+    np.testing.assert_allclose(zmp, contact_zmp, atol=1e-3)
+
+
+def test_encoders_and_imu_are_the_body_s_own_state():
+    body = _standing_body()
+    sensors = Sensors(body.mj, body.jmap)
+    joints_q, _ = sensors.joints(body.d)
+    q = body.jmap.q_from_mujoco(body.d.qpos)
+    np.testing.assert_array_equal(joints_q, q[7:])
+    quat, gyro = sensors.imu(body.d)
+    # Sensors are read before the step's integration: one physics step (1 ms) behind.
+    np.testing.assert_allclose(quat, body.d.qpos[3:7], atol=1e-4)
+    assert np.abs(gyro).max() < 0.05  # standing still [rad/s]
+
+
+def test_the_dynamics_filter_keeps_the_soles_flat():
+    """A crowd-free 8 s walk: with the multibody correction the ZMP leaves the soles' edges
+    and the stance soles stay flat; with the plan's CoM alone the feet tip."""
+    config = EpisodeConfig(M=4, Z=0, seed=0, duration=8.0, profile="talos")
+    plain, filtered = (run_episode(config, body=full_body(
+        config, settings=FullBodySettings(dynamics_filter=f))).summary.body for f in (False, True))
+    assert not plain.fell and not filtered.fell
+    assert plain.zmp_outside_ratio > 0.4
+    assert filtered.zmp_outside_ratio < 0.1
+    assert filtered.stance_tilt_max < 0.03 < plain.stance_tilt_max

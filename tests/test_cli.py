@@ -107,6 +107,10 @@ def test_crowd_free_walk_summary(capsys) -> None:
          "0.1 s samples, received 1.25"),
         (["--fullbody", "--no-stabilizer", "--kinematic"], "crowdwalk episode: "
          "--no-stabilizer: expected without --kinematic (the kinematic body has no feedback)"),
+        (["--dynamics-filter"], "crowdwalk episode: --dynamics-filter: expected together with "
+         "--fullbody, in physics"),
+        (["--fullbody", "--kinematic", "--dynamics-filter"], "crowdwalk episode: "
+         "--dynamics-filter: expected together with --fullbody, in physics"),
         (["--fullbody", "--profile", "paper"], "crowdwalk episode: --profile: expected "
          "'talos' for a full-body episode (the profile derived from the body), received "
          "'paper'"),

@@ -70,7 +70,7 @@ class _InputRecorder:
         self.grid = _FineGrid(config.robot.omega, config.settings.sample_s)
         self.u: list[np.ndarray] = []
 
-    def advance(self, t_s, x, u, phase, plan_at_rest) -> str | None:
+    def advance(self, t_s, x, u, phase, plan_at_rest, preview=None) -> str | None:
         self.u.append(np.array(u))
         d = self.grid.distances(x, u, self.crowd.at(t_s), self.crowd.velocities_mps)
         return "fell" if d.size and d.min() < self.sigma0 else None

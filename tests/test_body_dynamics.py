@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -63,3 +65,45 @@ def test_the_dynamics_filter_keeps_the_soles_flat():
     assert plain.zmp_outside_ratio > 0.4
     assert filtered.zmp_outside_ratio < 0.1
     assert filtered.stance_tilt_max < 0.03 < plain.stance_tilt_max
+
+
+def test_the_estimate_follows_the_body_on_its_own_sensors():
+    """The floating-base estimate (encoders, IMU, sole forces, a localisation fix each
+    sample) against MuJoCo's CoM over a 6 s crowd-free walk with the full stabiliser: within
+    5 mm, its velocity within 5 cm/s (RMS 2 cm/s)."""
+    config = EpisodeConfig(M=4, Z=0, seed=0, duration=6.0, profile="talos")
+    empty = Crowd(np.zeros((0, 2)), np.zeros((0, 2)))
+    body = full_body(config, stabilizer="full")(empty)
+    errors = []
+    check = body._check
+
+    def watched(t, c_ref):
+        verdict = check(t, c_ref)
+        com, vel = body._measured
+        est = body.balance.estimator
+        errors.append(np.r_[est.com[:2] - com[:2], est.com_vel[:2] - vel[:2]])
+        return verdict
+
+    body._check = watched
+    summary = run_episode(config, crowd=empty, body=lambda _: body).summary.body
+    assert not summary.fell and not summary.diverged
+    e = np.abs(np.array(errors)[100:])  # after the first half second
+    assert e[:, :2].max() < 0.005
+    assert e[:, 2:].max() < 0.05
+    assert np.sqrt(np.mean(e[:, 2:] ** 2)) < 0.02
+
+
+def test_the_full_stabiliser_lands_the_feet_on_the_plan():
+    """A crowd-free 10 s walk: with the IK re-anchored on the measured soles, swung feet
+    land within 1.5 cm of the plan's footsteps and turned by less than 2 degrees, the CoM
+    stays within 5 mm of its reference (median); the default stabiliser, open loop, lands
+    them farther."""
+    config = EpisodeConfig(M=4, Z=0, seed=0, duration=10.0, profile="talos")
+    full, dcm = (run_episode(config, body=full_body(config, stabilizer=m)).summary.body
+                 for m in ("full", "dcm"))
+    assert not full.fell and not full.diverged
+    assert full.landings >= 10
+    assert full.landing_error_max_m < 0.015
+    assert full.landing_yaw_max_rad < math.radians(2.0)
+    assert full.com_error_median < 0.005
+    assert dcm.landing_error_max_m > 2 * full.landing_error_max_m

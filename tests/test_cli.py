@@ -105,8 +105,12 @@ def test_crowd_free_walk_summary(capsys) -> None:
          "seconds >= one sample (0.1 s), received inf"),
         (["--duration", "1.25"], "crowdwalk episode: --duration: expected a whole number of "
          "0.1 s samples, received 1.25"),
-        (["--fullbody", "--no-stabilizer", "--kinematic"], "crowdwalk episode: "
-         "--no-stabilizer: expected without --kinematic (the kinematic body has no feedback)"),
+        (["--fullbody", "--stabilizer", "none", "--kinematic"], "crowdwalk episode: "
+         "--stabilizer: expected without --kinematic (the kinematic body has no feedback)"),
+        (["--stabilizer", "full"],
+         "crowdwalk episode: --stabilizer: expected together with --fullbody"),
+        (["--fullbody", "--stabilizer", "wobbly"], "crowdwalk episode: argument --stabilizer: "
+         "invalid choice: 'wobbly' (choose from full, dcm, none)"),
         (["--dynamics-filter"], "crowdwalk episode: --dynamics-filter: expected together with "
          "--fullbody, in physics"),
         (["--fullbody", "--kinematic", "--dynamics-filter"], "crowdwalk episode: "

@@ -51,7 +51,7 @@ def test_the_stabiliser_gain_and_its_sign() -> None:
     """Without DCM feedback, or with the opposite sign, the same walk falls."""
     outcomes = {}
     no_crowd = Crowd(np.zeros((0, 2)), np.zeros((0, 2)))
-    for label, settings in (("off", FullBodySettings(stabilizer=False)),
+    for label, settings in (("off", FullBodySettings(stabilizer="none")),
                             ("negative", _negative_gain())):
         config = EpisodeConfig(M=1, Z=0, profile="talos", duration=12.0)
         body = PhysicsBody(profile("talos"), no_crowd, 0.1, 1.0, settings)

@@ -46,7 +46,7 @@ import pinocchio as pin
 from crowdwalk.planner.lipm import transitions
 from crowdwalk.planner.params import require
 from crowdwalk.planner.plan import PlanPreview
-from crowdwalk.wbc.ik import DifferentialIk
+from crowdwalk.wbc.ik import DifferentialIk, IkError
 from crowdwalk.wbc.tracker import WholeBodyTracker
 
 GRAVITY = 9.81  # [m/s^2]
@@ -114,6 +114,7 @@ class DynamicsFilter:
         #: stabiliser's feedback, so that each rollout starts consistent with its targets.
         self.q = tracker.q0.copy()
         self.wall_s = 0.0
+        self.failed_rollouts = 0
 
     # -- the correction at any time --------------------------------------------------------
     def correction(self, t_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -128,9 +129,15 @@ class DynamicsFilter:
         return dc, rate
 
     # -- one update per MPC sample ---------------------------------------------------------
-    def update(self, t_s: float, preview: PlanPreview, offset_m: np.ndarray) -> None:
+    def update(self, t_s: float, preview: PlanPreview, offset_m: np.ndarray,
+               q_body: np.ndarray) -> None:
         """Roll out from ``t_s`` along ``preview`` (the CoM shifted by the standing
-        ``offset_m (2,)`` as well) and update the correction."""
+        ``offset_m (2,)`` as well) and update the correction.
+
+        A rollout whose IK fails (a plan the shadow body cannot follow, which the body's own
+        IK then reports) keeps the correction found so far, which reaches ``horizon_s``
+        ahead, and restarts the shadow body from the IK's configuration ``q_body (nq,)``.
+        """
         w0 = time.perf_counter()
         times, plan_com = self._plan_nodes(t_s, preview)
         n = times.size
@@ -138,7 +145,13 @@ class DynamicsFilter:
         for k in (0, 1):
             dc_prev[:, k] = (np.interp(times, self._times, self._shift[:, k])
                              if self._times.size else 0.0)
-        com, momentum = self._rollout(t_s, preview, times, plan_com + dc_prev + offset_m)
+        try:
+            com, momentum = self._rollout(t_s, preview, times, plan_com + dc_prev + offset_m)
+        except IkError:
+            self.q = q_body.copy()
+            self.failed_rollouts += 1
+            self.wall_s += time.perf_counter() - w0
+            return
         residual = self._momentum_zmp(com, momentum)  # at rollout nodes 1..n-1
         inner = times[2:-1]
         # The errors behind (the nodes the rollout's body went through) and ahead.
@@ -179,7 +192,7 @@ class DynamicsFilter:
         n, per = self.n, self.per_sample
         com = np.empty((n + 1, 3))
         momentum = np.empty((n, 6))
-        q = self.q
+        q = self.q.copy()
         com[0] = pin.centerOfMass(model, data, q)
         target = np.array([0.0, 0.0, self.height_m])
         for i in range(n):

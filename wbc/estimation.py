@@ -4,11 +4,8 @@ From the joint encoders (positions and rates), the base IMU (orientation and ang
 velocity, in the base's axes) and the soles' force sensors (which soles carry weight), and
 nothing else. Kinematic odometry anchored to the stance soles:
 
-- a sole that starts carrying more than ``contact_force_n`` is anchored where the IK put
-  it (the control model's sole, ``anchors_m``), its centre of pressure on the floor (height
-  0). The estimate is thus the real body placed on the IK's footholds: what it measures is
-  the body's state relative to its stance soles, which balance depends on, and a sole's slip
-  does not accumulate into it as kinematic odometry would. A loaded sole does
+- a sole that starts carrying more than ``contact_force_n`` is anchored where the estimate
+  puts it at that moment, its centre of pressure on the floor (height 0). A loaded sole does
   not slip, to first order, but it may roll about an edge: while it is loaded, the point of
   its centre of pressure stays where it is in the world as the sole turns
   (``origin += (R_before - R_now) cop_local``), so that a sole tipping about its toe rises
@@ -18,9 +15,15 @@ nothing else. Kinematic odometry anchored to the stance soles:
   soles;
 - the base's linear velocity makes the anchored soles' velocities zero (same weights).
 
-The CoM and its velocity then follow from Pinocchio's model at the estimated state. The
-velocity is low-passed (first order, ``velocity_filter_s``): the joint rates carry the
-position servos' vibration at the tick rate, which a feedback on the raw value would amplify.
+The CoM follows from Pinocchio's model at the estimated state. Its velocity from the joint
+rates carries the servos' vibration and the impacts of landing feet, which a feedback on it
+would amplify; the horizontal CoM velocity is therefore a complementary filter of the
+soles' measured forces, whose sum is the body's momentum rate (``m c'' = f_l + f_r - m g``,
+exact whatever the angular momentum), and of that kinematic velocity::
+
+    v <- v + dt (f_l + f_r)_xy / m + (dt / T) (v_kinematic - v)
+
+the forces at high frequency, the kinematics below ``1 / (2 pi T)`` (``velocity_filter_s``).
 """
 
 from __future__ import annotations
@@ -35,8 +38,7 @@ class FloatingBaseEstimator:
     """Base pose, velocity and CoM of ``robot`` from its sensors; starts at ``q0 (nq,)``."""
 
     def __init__(self, robot: PinocchioRobot, q0: np.ndarray, contact_force_n: float,
-                 dt_s: float, velocity_filter_s: float = 0.02,
-                 anchor_time_s: float = 0.3) -> None:
+                 dt_s: float, velocity_filter_s: float = 1.0) -> None:
         self.model = robot.model
         self.data = robot.data()
         self.soles = (robot.left_sole, robot.right_sole)
@@ -52,19 +54,32 @@ class FloatingBaseEstimator:
             p[2] = 0.0
             self.anchors[k] = p
         self._blend = 1.0 - np.exp(-dt_s / velocity_filter_s)
-        self._anchor_blend = 1.0 - np.exp(-dt_s / anchor_time_s)
+        self._cops = np.zeros((2, 3))  # each sole's centre of pressure, sole axes [m]
+        self.dt_s = dt_s
+        self.mass = float(sum(i.mass for i in self.model.inertias))
         self.com = pin.centerOfMass(self.model, self.data, self.q).copy()
         self.com_vel = np.zeros(3)
         #: Each sole's estimated (position (3,), rotation (3, 3)) in the world.
         self.world_from_soles = [(self.data.oMf[f].translation.copy(),
                                   self.data.oMf[f].rotation.copy()) for f in self.soles]
 
+    def localise(self, base_xy_m: np.ndarray) -> None:
+        """A localisation fix of the base's horizontal position ``(2,)`` [m] (the navigation
+        stack's, at its own rate): the anchored soles move with the estimate onto it, so that
+        the odometry's drift (slip) is reset."""
+        shift = np.asarray(base_xy_m) - self.q[:2]
+        for a in self.anchors:
+            if a is not None:
+                a[:2] += shift
+        self.q[:2] += shift
+        self.com[:2] += shift
+
     def update(self, joints_q: np.ndarray, joints_v: np.ndarray, quat_wxyz: np.ndarray,
-               gyro: np.ndarray, wrench: np.ndarray, anchors_m: np.ndarray) -> None:
+               gyro: np.ndarray, wrench: np.ndarray) -> None:
         """One measurement: joint positions ``(nq - 7,)`` [rad] and rates ``(nv - 6,)``
         [rad/s] in Pinocchio's order, the IMU's orientation ``(4,)`` (w, x, y, z) and angular
         velocity ``(3,)`` [rad/s], and the floor's wrench on each sole ``(2, 6)`` (force [N],
-        torque [N m], sole axes); ``anchors_m (2, 3)``: the IK's soles [m]."""
+        torque [N m], sole axes)."""
         forces_z = wrench[:, 2]
         model, data, q, v = self.model, self.data, self.q, self.v
         q[7:] = joints_q
@@ -82,15 +97,14 @@ class FloatingBaseEstimator:
             rotation_k = data.oMf[self.soles[k]].rotation
             if loaded[k]:
                 f = forces_z[k]
-                cop = np.array([-wrench[k, 4] / f, wrench[k, 3] / f, 0.0])
+                cop = self._cops[k]
+                cop[:] = -wrench[k, 4] / f, wrench[k, 3] / f, 0.0
                 if self.anchors[k] is None:
                     p = base + relative[k]
                     p[2] = -(rotation_k @ cop)[2]  # the CoP on the floor
                     self.anchors[k] = p
                 else:
                     self.anchors[k] += (self._rotations[k] - rotation_k) @ cop
-                    self.anchors[k][:2] += self._anchor_blend * (anchors_m[k][:2]
-                                                                 - self.anchors[k][:2])
             else:
                 self.anchors[k] = None
             self._rotations[k][:] = rotation_k
@@ -104,10 +118,13 @@ class FloatingBaseEstimator:
             for k in (0, 1):
                 if weights[k] > 0:
                     position += weights[k] * (self.anchors[k] - relative[k])
-                    # The sole's velocity with the base's linear velocity at zero.
-                    sole = pin.getFrameVelocity(model, data, self.soles[k],
-                                                pin.LOCAL_WORLD_ALIGNED).linear
-                    velocity -= weights[k] * sole
+                    # The velocity of the sole's point of pressure with the base's linear
+                    # velocity at zero: that point is at rest, whether the sole lies flat
+                    # or rolls about an edge.
+                    motion = pin.getFrameVelocity(model, data, self.soles[k],
+                                                  pin.LOCAL_WORLD_ALIGNED)
+                    arm = data.oMf[self.soles[k]].rotation @ self._cops[k]
+                    velocity -= weights[k] * (motion.linear + np.cross(motion.angular, arm))
             q[:3] = position / total
             v[:3] = rotation.T @ (velocity / total)
         else:  # in the air: carry on at the last velocity
@@ -117,6 +134,10 @@ class FloatingBaseEstimator:
             self.world_from_soles[k][1][:] = data.oMf[self.soles[k]].rotation
         com, com_vel = _com(model, data, q, v)
         self.com[:] = com
+        force = np.zeros(2)
+        for k in (0, 1):
+            force += (self.world_from_soles[k][1] @ wrench[k, :3])[:2]
+        self.com_vel[:2] += self.dt_s * force / self.mass
         self.com_vel += self._blend * (com_vel - self.com_vel)
 
 

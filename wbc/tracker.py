@@ -37,16 +37,25 @@ SET_DOWN_S = 0.4
 
 @dataclass
 class FootTargets:
-    """World positions ``(3,)`` of both soles [m] and whether each is in contact."""
+    """World positions ``(3,)`` of both soles [m], whether each is in contact, and their
+    yaws [rad]."""
 
     left_m: np.ndarray
     right_m: np.ndarray
     left_contact: bool
     right_contact: bool
+    left_yaw: float = 0.0
+    right_yaw: float = 0.0
 
 
 class FootScheduler:
-    """Where each sole should be, tick by tick, from the support phases of the plan."""
+    """Where each sole should be, tick by tick, from the support phases of the plan.
+
+    A sole on the floor may be re-anchored where it is measured to be (``shift``): its
+    target is then the plan's footstep plus an offset ``(2,)`` [m] and a yaw [rad], both
+    kept while it stays down. A swing starts from there and ends on the plan's next
+    footstep, parallel to the walking direction (its yaw goes to zero over the swing).
+    """
 
     def __init__(self, left_m: np.ndarray, right_m: np.ndarray, stance_width_m: float,
                  set_down_s: float = SET_DOWN_S) -> None:
@@ -58,30 +67,46 @@ class FootScheduler:
         self.set_down_s = set_down_s
         self.swing: SwingTrajectory | None = None
         self._swing_key: tuple | None = None
+        self.offset = {LEFT: np.zeros(2), RIGHT: np.zeros(2)}
+        self.yaw = {LEFT: 0.0, RIGHT: 0.0}
+        self._swing_yaw = 0.0  # the swing foot's yaw at lift-off
+
+    def shift(self, side: int, delta_m: np.ndarray, delta_yaw: float) -> None:
+        """Move the target of the sole of ``side`` on the floor by ``delta_m (2,)`` [m] and
+        turn it by ``delta_yaw`` [rad]."""
+        self.offset[side] += delta_m
+        self.yaw[side] += delta_yaw
 
     def targets(self, t_s: float, phase: SupportPhase) -> FootTargets:
+        off, yaw = self.offset, self.yaw
         if phase.side == BOTH:
             self.swing = None
-            return FootTargets(np.array([*self.contact[LEFT], 0.0]),
-                               np.array([*self.contact[RIGHT], 0.0]), True, True)
+            return FootTargets(np.array([*(self.contact[LEFT] + off[LEFT]), 0.0]),
+                               np.array([*(self.contact[RIGHT] + off[RIGHT]), 0.0]), True, True,
+                               yaw[LEFT], yaw[RIGHT])
         stance, other = phase.side, RIGHT if phase.side == LEFT else LEFT
         self.contact[stance] = np.asarray(phase.centre_m, float)
         sign = 1.0 if other == LEFT else -1.0
         target = (np.asarray(phase.next_m, float) if phase.next_m is not None else
-                  self.contact[stance] + np.array([0.0, sign * self.stance_width_m]))
+                  self.contact[stance] + off[stance]
+                  + np.array([0.0, sign * self.stance_width_m]))
         touchdown = phase.touchdown_s
         if phase.next_m is None and touchdown is not None:
             touchdown = min(touchdown, phase.liftoff_s + self.set_down_s)
-        positions = {stance: np.array([*self.contact[stance], 0.0])}
+        positions = {stance: np.array([*(self.contact[stance] + off[stance]), 0.0])}
+        yaws = {stance: yaw[stance], other: yaw[other]}
         in_contact = {stance: True, other: True}
         if t_s <= phase.liftoff_s or touchdown is None:
-            positions[other] = np.array([*self.contact[other], 0.0])
+            positions[other] = np.array([*(self.contact[other] + off[other]), 0.0])
         else:
             key = (other, phase.liftoff_s)
             if self._swing_key != key:
-                self.swing = SwingTrajectory(phase.liftoff_s, touchdown, self.contact[other],
-                                             target)
+                self.swing = SwingTrajectory(phase.liftoff_s, touchdown,
+                                             self.contact[other] + off[other], target)
                 self._swing_key = key
+                self._swing_yaw = yaw[other]
+                off[other][:] = 0.0
+                yaw[other] = 0.0
             else:
                 self.swing.retarget(t_s, target)
             positions[other] = self.swing.position(t_s)
@@ -89,8 +114,11 @@ class FootScheduler:
                 self.contact[other] = target.copy()
             else:
                 in_contact[other] = False
+                sw = self.swing
+                yaws[other] = self._swing_yaw * (sw.touchdown_s - t_s) / (
+                    sw.touchdown_s - sw.liftoff_s)
         return FootTargets(positions[LEFT], positions[RIGHT], in_contact[LEFT],
-                           in_contact[RIGHT])
+                           in_contact[RIGHT], yaws[LEFT], yaws[RIGHT])
 
 
 class WholeBodyTracker:
@@ -170,8 +198,8 @@ class WholeBodyTracker:
             raise IkError(f"com task: plan CoM is not finite at t = {t_s:.3f} s", "com")
         feet = self.feet.targets(t_s, phase)
         self.ik.com.set_target(com_m)
-        for k, (task, pos) in enumerate(((self.ik.left, feet.left_m),
-                                         (self.ik.right, feet.right_m))):
+        for k, (task, pos, yaw) in enumerate(((self.ik.left, feet.left_m, feet.left_yaw),
+                                              (self.ik.right, feet.right_m, feet.right_yaw))):
             if not np.isfinite(pos).all():
                 raise IkError(f"{task.name} task: footstep is not finite at t = {t_s:.3f} s",
                               task.name)
@@ -186,5 +214,11 @@ class WholeBodyTracker:
             if heights_m is not None:
                 pos = pos.copy()
                 pos[2] += heights_m[k]
-            task.set_target(pin.SE3(self._upright, pos))
+            rotation = self._upright if yaw == 0.0 else _yaw_rotation(yaw)
+            task.set_target(pin.SE3(rotation, pos))
         return feet
+
+
+def _yaw_rotation(yaw: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])

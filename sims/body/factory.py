@@ -12,11 +12,12 @@ from crowdwalk.sims.body.settings import FullBodySettings
 from crowdwalk.sims.scenario.config import EpisodeConfig
 
 
-def full_body(config: EpisodeConfig, stabilizer: bool = True,
+def full_body(config: EpisodeConfig, stabilizer: str | None = None,
               settings: FullBodySettings | None = None, kinematic: bool = False,
               desc: RobotDescription = TALOS) -> BodyFactory:
     """The ``body`` argument of ``run_episode`` for a full-body episode of ``config``:
-    physics in MuJoCo, or the IK on its own model (``kinematic``).
+    physics in MuJoCo with the ``stabilizer`` ("full", "dcm" or "none"; None: the settings'
+    own), or the IK on its own model (``kinematic``).
 
     The plans must be made for this body: ``config``'s profile is the one derived from
     ``desc`` (its name is the description's).
@@ -24,7 +25,9 @@ def full_body(config: EpisodeConfig, stabilizer: bool = True,
     if config.profile_name != desc.name:
         raise ValueError(f"profile: expected {desc.name!r} for a full-body episode (the profile "
                          f"derived from the body), received {config.profile_name!r}")
-    s = replace(settings or FullBodySettings(), stabilizer=stabilizer)
+    s = settings or FullBodySettings()
+    if stabilizer is not None:
+        s = replace(s, stabilizer=stabilizer)
     robot = config.robot
     dt, sigma0 = config.settings.sample_s, config.settings.min_distance_m
     if kinematic:

@@ -6,6 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from crowdwalk.sims.episode.results import BodyVerdict
+
 
 @dataclass
 class BodyLog:
@@ -19,8 +21,6 @@ class BodyLog:
     zmp_margin: list = field(default_factory=list)
     #: Single support: measured ZMP minus the plan's CoP, (2,) [m] per tick.
     zmp_error: list = field(default_factory=list)
-    #: The estimated CoM's horizontal distance to MuJoCo's [m] per tick.
-    estimate_error: list = field(default_factory=list)
     last_zmp: np.ndarray | None = None
     # The first pedestrian contact.
     contact_time: float | None = None
@@ -42,3 +42,57 @@ class BodyLog:
     # Configurations at the frame rate, for recordings and pictures.
     frame_t: list = field(default_factory=list)
     frame_q: list = field(default_factory=list)
+
+
+def verdict_of(log: BodyLog, ended: str | None, message: str | None,
+               realtime_factor: float | None, wall: dict[str, float]) -> BodyVerdict:
+    """The verdict a physics body's log gives; ``ended`` is "fell", "diverged" or None, and
+    ``wall`` the wall time of its physics and IK [s]."""
+    margins = np.array(log.zmp_margin) if log.zmp_margin else np.zeros(0)
+    com_err = np.array(log.com_error) if log.com_error else np.zeros(1)
+    near = log.within_sigma0
+    zmp_err = np.abs(np.array(log.zmp_error)) if log.zmp_error else None
+    landing = np.array(log.landing_error) if log.landing_error else None
+    return BodyVerdict(
+        fell=ended == "fell",
+        fall_time=log.fall_time if ended else None,
+        fall_reason=log.fall_reason if ended == "fell" else message,
+        diverged=ended == "diverged",
+        pedestrian_contact_time=log.contact_time,
+        pedestrian_contact_bodies=tuple(log.contact_bodies),
+        standing_at_contact=log.contact_standing,
+        plan_at_rest_at_contact=log.contact_plan_at_rest,
+        com_error_max=float(com_err.max()),
+        com_error_median=float(np.median(com_err)),
+        # The contact CoP cannot leave the polygon: "outside" means on its edge (within
+        # 1 mm: the foot tips about it); "near" within 1 cm of it.
+        zmp_outside_ratio=float(np.mean(margins < 1e-3)) if len(margins) else 0.0,
+        zmp_near_edge_ratio=float(np.mean(margins < 1e-2)) if len(margins) else 0.0,
+        zmp_margin_min=float(margins.min()) if len(margins) else None,
+        zmp_tracking_rms_x_m=_rms(zmp_err, 0),
+        zmp_tracking_rms_y_m=_rms(zmp_err, 1),
+        zmp_tracking_max_x_m=None if zmp_err is None else float(zmp_err[:, 0].max()),
+        zmp_tracking_max_y_m=None if zmp_err is None else float(zmp_err[:, 1].max()),
+        landings=len(log.landing_error),
+        landing_error_median_m=None if landing is None else float(np.median(landing)),
+        landing_error_max_m=None if landing is None else float(landing.max()),
+        landing_yaw_max_rad=max(log.landing_yaw) if log.landing_yaw else None,
+        stance_tilt_max=float(log.stance_tilt),
+        foot_slip_max=float(log.slip),
+        body_min_distance_m=(float(log.min_distance) if np.isfinite(log.min_distance)
+                             else None),
+        body_within_sigma0=near is not None,
+        body_within_sigma0_time=None if near is None else near[0],
+        body_within_sigma0_while_moving=None if near is None else bool(near[1]),
+        body_speed_at_sigma0=None if near is None else near[2],
+        realtime_factor=realtime_factor,
+        setup_s=0.0,
+        physics_s=wall["physics"],
+        ik_s=wall["ik"],
+        kinematic=False,
+        foot_error_max=None,
+    )
+
+
+def _rms(errors: np.ndarray | None, axis: int) -> float | None:
+    return None if errors is None else float(np.sqrt(np.mean(errors[:, axis] ** 2)))

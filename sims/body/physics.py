@@ -1,25 +1,22 @@
 """The physics body: a humanoid in MuJoCo that walks the plans of a reduced episode.
 
-Per MPC sample (0.1 s) the whole-body IK runs 20 ticks of 5 ms on its own Pinocchio model
-(kinematic integration); each tick's joint configuration is sent to MuJoCo's position servos
-for 5 physics steps of 1 ms, and the pedestrians (mocap capsules) are moved to their true
-positions. The MPC re-plans on the reduced model exactly as in a reduced episode, so the
-episode also carries the reduced model's verdict of the same plans.
+Per MPC sample (0.1 s) the whole-body IK runs 20 ticks of 5 ms on its own Pinocchio model;
+each tick's configuration goes to MuJoCo's position servos for 5 physics steps of 1 ms, and
+the pedestrians (mocap capsules) move to their true positions. The MPC re-plans on the
+reduced model exactly as in a reduced episode, so the episode also carries the reduced
+model's verdict of the same plans.
 
-The IK's CoM target is the plan's CoM, corrected by DCM feedback from the measured CoM state
-(``crowdwalk.wbc.stabilizer``). When the plan stops, the body's CoM reference departs from
-the plan's (``crowdwalk.wbc.standing``): at rest on both feet it moves towards the middle of
-the feet, by at most 6 cm, and a plan that stops on one support has its capture point shifted
-into the real stance sole, which can have landed centimetres off the plan's footstep. The CoM
-tracking error is measured against this body reference (the plan itself while walking).
+The IK's CoM target is the plan's CoM (with ``dynamics_filter``, corrected for the body's
+angular momentum), fed back by the stabiliser: ``dcm``, DCM feedback from MuJoCo's CoM state
+(``crowdwalk.wbc.stabilizer.dcm``); ``full``, the stabiliser on the robot's own sensors with
+the IK re-anchored on the measured soles (``crowdwalk.sims.body.balance``). When the plan
+stops, the CoM reference departs from the plan's (``crowdwalk.wbc.standing``). The CoM error
+is measured against this reference.
 
-At the first pedestrian contact the verdict records whether the body stood on both soles
-(``standing_at_contact``; its CoM may still be moving towards the middle of the feet) and
-whether the plan was over (``plan_at_rest_at_contact``).
-
-The body fell when its base drops below ``fall_height_m`` (0.55 m; walking: about 1.0 m),
-its torso tilts more than 30 degrees, or a robot geom other than the soles touches the floor;
-it diverged when the state is not finite or explodes (|qvel| > 1e3). Either ends its walk.
+The verdict records the first pedestrian contact (``standing_at_contact``,
+``plan_at_rest_at_contact``). The body fell when its base drops below ``fall_height_m``, its
+torso tilts past ``max_tilt_rad`` or a robot geom other than the soles touches the floor; it
+diverged when the state is not finite or explodes. Either ends its walk.
 """
 
 from __future__ import annotations
@@ -40,18 +37,16 @@ from crowdwalk.planner.gait import BOTH
 from crowdwalk.planner.lipm import cop
 from crowdwalk.planner.params import RobotProfile
 from crowdwalk.planner.plan import PlanPreview, SupportPhase
+from crowdwalk.sims.body.balance import BalanceLoop
 from crowdwalk.sims.body.ground import GroundContacts
-from crowdwalk.sims.body.log import BodyLog
-from crowdwalk.sims.body.sensing import Sensors
+from crowdwalk.sims.body.log import BodyLog, verdict_of
 from crowdwalk.sims.body.settings import FullBodySettings
 from crowdwalk.sims.body.soles import convex_hull, polygon_margin, rectangle_margin, sole_corners
 from crowdwalk.sims.episode.results import BodyVerdict
 from crowdwalk.sims.scenario.crowd import Crowd
 from crowdwalk.wbc.dynamics_filter import DynamicsFilter
-from crowdwalk.wbc.estimation import FloatingBaseEstimator
 from crowdwalk.wbc.ik import IkError
 from crowdwalk.wbc.stabilizer import DcmStabilizer
-from crowdwalk.wbc.stabilizer.full import FullStabilizer
 from crowdwalk.wbc.standing import StandingReference
 from crowdwalk.wbc.tracker import WholeBodyTracker
 
@@ -84,21 +79,14 @@ class PhysicsBody:
         self.sole_bodies = [mujoco.mj_name2id(self.m, mujoco.mjtObj.mjOBJ_BODY, n)
                             for n in (desc.left_sole, desc.right_sole)]
         self.omega = profile.omega
-        self.stabilizer = DcmStabilizer(profile.omega, s.dcm) if s.stabilizer else None
-        self.dynamics_filter = (DynamicsFilter(self.tracker, sample_s) if s.dynamics_filter
+        self.stabilizer = DcmStabilizer(profile.omega, s.dcm) if s.stabilizer == "dcm" else None
+        self.dynamics_filter = (DynamicsFilter(self.tracker, sample_s) if s.uses_dynamics_filter
                                 else None)
-        self.sensors = Sensors(self.mj, self.jmap)
-        self.estimator = FloatingBaseEstimator(self.robot, self.tracker.q0,
-                                               s.gains.contact_force_n, s.ik.dt_s)
-        self.full = (FullStabilizer(profile.omega, desc.sole_size_m, s.ik.dt_s, s.gains)
-                     if s.full else None)
-        model = self.robot.model
-        self._ankles = np.array([model.joints[model.getJointId(n)].idx_q
-                                 for side in desc.ankle_joints for n in side])
-        self._q_send = self.tracker.q0.copy()
-        self._wrench = np.zeros((2, 6))
-        self._planned_contact = (True, True)
-        self._ik_soles = np.zeros((2, 3))  # the IK's sole targets of the last tick [m]
+        #: (previous, new) servo targets when they are interpolated within a tick.
+        self._ramp = None
+        self.balance = (BalanceLoop(self.mj, self.jmap, self.robot, desc, self.tracker.q0,
+                                    profile.omega, s.ik.dt_s, s.gains)
+                        if s.stabilizer == "full" else None)
         self.q_ik = self.tracker.q0.copy()
         self._c_cmd = np.array([0.0, 0.0, profile.com_height_m])
         self.steps_per_tick = round(s.ik.dt_s / s.physics.timestep_s)
@@ -121,6 +109,8 @@ class PhysicsBody:
                                                         mujoco.mjtWarning.mjWARN_BADQACC)])
         self.log = BodyLog()
         self._reset()
+        if s.interpolates_servos:
+            self._ramp = (self.d.ctrl.copy(), self.d.ctrl.copy())
         self.ended: str | None = None  # "fell" or "diverged"
         self.message: str | None = None
         self.wall = {"physics": 0.0, "ik": 0.0}
@@ -162,9 +152,12 @@ class PhysicsBody:
             self._landing = (phase.side, phase.centre_m)  # a foot that swung lands here
         self._stance = phase.side
         plan_cop = cop(x, w)  # the plan's CoP at t_s; it moves at u [m/s]
+        balance = self.balance
+        if balance is not None:  # the navigation stack's localisation, once a sample
+            balance.localise(d.qpos[:2])
         dfilter = self.dynamics_filter
         if dfilter is not None and preview is not None:
-            dfilter.update(t_s, preview, self.standing.offset_m)
+            dfilter.update(t_s, preview, self.standing.offset_m, self.q_ik)
         plan_dcm = plan_com + plan_vel / w
         c_cmd = self._c_cmd  # (3,): the IK's CoM target; its height is the profile's
         for i in range(self.ticks_per_sample):
@@ -177,14 +170,9 @@ class PhysicsBody:
                 dcm_ref = dcm_ref + shift + rate / w
             c_cmd[:2] = c_ref
             heights = None
-            if self.full is not None:
-                est = self.estimator
+            if balance is not None:
                 p_ref = plan_cop + (i + 1) * dt * u + self.standing.offset_m
-                cmd = self.full.command(c_ref, dcm_ref, p_ref, est.com, est.com_vel,
-                                        self._wrench, est.world_from_soles,
-                                        self._planned_contact)
-                c_cmd[:2] = cmd.com_m
-                heights = cmd.height_m
+                c_cmd[:2], heights = balance.command(c_ref, dcm_ref, p_ref, tr.feet, self.q_ik)
             elif self.stabilizer is not None:
                 com, vel = self._measured  # after the previous tick's physics steps
                 c_cmd[:2] += self.stabilizer.correction(dcm_ref, com, vel)
@@ -194,29 +182,38 @@ class PhysicsBody:
                 self.q_ik, _ = tr.ik.step(self.q_ik, t)
             except IkError as e:
                 return self._end("diverged", f"IK failed: {e}", t)
-            self._planned_contact = (feet.left_contact, feet.right_contact)
-            self._ik_soles[0], self._ik_soles[1] = feet.left_m, feet.right_m
+            if balance is not None:
+                balance.targets_set(feet)
             self.standing.update(dt, plan_com[i], plan_dcm[i], feet, phase, plan_at_rest,
                                  self._real_sole(phase.side))
             w1 = time.perf_counter()
-            if self.full is not None:
-                q_send = self._q_send
-                q_send[:] = self.q_ik
-                q_send[self._ankles] += self.full.out.ankle_rad.ravel()
-                self._send(q_send)
-            else:
-                self._send(self.q_ik)
+            self._send(self.q_ik if balance is None else balance.joint_targets(self.q_ik))
             t_tick = t - dt
             if s.push is not None:
                 on = s.push.time_s - 1e-9 <= t_tick < s.push.time_s + s.push.duration_s - 1e-9
                 d.xfrc_applied[self.root, :3] = s.push.force_n if on else 0.0
-            if self.crowd.size and self._nearest_person_m < s.contact_scan_m:
-                for step in range(1, self.steps_per_tick + 1):  # the crowd moves every step
-                    place(d, self.mj.pedestrian_mocap,
-                          self.crowd.at(t_tick + (step - 1) * m.opt.timestep))
+            scan = self.crowd.size and self._nearest_person_m < s.contact_scan_m
+            if scan or self._ramp is not None or balance is not None:
+                ramp = self._ramp
+                if ramp is not None:  # the servo targets interpolated at the physics rate
+                    ramp[1][:] = d.ctrl
+                for step in range(1, self.steps_per_tick + 1):
+                    if scan:  # the crowd moves every step
+                        place(d, self.mj.pedestrian_mocap,
+                              self.crowd.at(t_tick + (step - 1) * m.opt.timestep))
+                    elif step == 1 and self.crowd.size:
+                        place(d, self.mj.pedestrian_mocap, self.crowd.at(t_tick))
+                    if ramp is not None:
+                        share = step / self.steps_per_tick
+                        np.add(ramp[0], share * (ramp[1] - ramp[0]), out=d.ctrl)
                     mujoco.mj_step(m, d)
-                    self._pedestrian_contacts(t_tick + step * m.opt.timestep)
-            else:  # nobody can touch the robot during this tick
+                    if balance is not None:
+                        balance.accumulate(d)
+                    if scan:
+                        self._pedestrian_contacts(t_tick + step * m.opt.timestep)
+                if ramp is not None:
+                    ramp[0][:] = ramp[1]
+            else:  # nobody can touch the robot, and one servo target for the tick
                 if self.crowd.size:
                     place(d, self.mj.pedestrian_mocap, self.crowd.at(t_tick))
                 mujoco.mj_step(m, d, self.steps_per_tick)
@@ -280,10 +277,8 @@ class PhysicsBody:
             return self._end("diverged", f"MuJoCo state not finite or exploding at t = {t:.3f} s",
                              t)
         com, vel = self._measured = self.com_state()
-        sensors = self.sensors
-        self._wrench = wrench = sensors.soles(d)
-        self.estimator.update(*sensors.joints(d), *sensors.imu(d), wrench, self._ik_soles)
-        self.log.estimate_error.append(math.hypot(*(self.estimator.com[:2] - com[:2])))
+        if self.balance is not None:
+            self.balance.measure(d)
         log.com_error.append(math.hypot(com[0] - c_ref[0], com[1] - c_ref[1]))
         base_z = d.qpos[2]
         tilt = math.acos(min(1.0, max(-1.0, d.xmat[self.torso][8])))
@@ -360,51 +355,9 @@ class PhysicsBody:
     def verdict(self, walk_s: float) -> BodyVerdict:
         """The body's verdict; ``walk_s`` is the wall time of the walk (the episode's loop,
         without building the body), so the real-time factor is walked time over it [s / s]."""
-        log = self.log
-        margins = np.array(log.zmp_margin) if log.zmp_margin else np.zeros(0)
-        com_err = np.array(log.com_error) if log.com_error else np.zeros(1)
-        near = log.within_sigma0
-        zmp_err = np.abs(np.array(log.zmp_error)) if log.zmp_error else None
-        landing = np.array(log.landing_error) if log.landing_error else None
-        return BodyVerdict(
-            fell=self.ended == "fell",
-            fall_time=log.fall_time if self.ended else None,
-            fall_reason=log.fall_reason if self.ended == "fell" else self.message,
-            diverged=self.ended == "diverged",
-            pedestrian_contact_time=log.contact_time,
-            pedestrian_contact_bodies=tuple(log.contact_bodies),
-            standing_at_contact=log.contact_standing,
-            plan_at_rest_at_contact=log.contact_plan_at_rest,
-            com_error_max=float(com_err.max()),
-            com_error_median=float(np.median(com_err)),
-            # The contact CoP cannot leave the polygon: "outside" means on its edge (within
-            # 1 mm: the foot tips about it); "near" within 1 cm of it.
-            zmp_outside_ratio=float(np.mean(margins < 1e-3)) if len(margins) else 0.0,
-            zmp_near_edge_ratio=float(np.mean(margins < 1e-2)) if len(margins) else 0.0,
-            zmp_margin_min=float(margins.min()) if len(margins) else None,
-            zmp_tracking_rms_x_m=_rms(zmp_err, 0),
-            zmp_tracking_rms_y_m=_rms(zmp_err, 1),
-            zmp_tracking_max_x_m=None if zmp_err is None else float(zmp_err[:, 0].max()),
-            zmp_tracking_max_y_m=None if zmp_err is None else float(zmp_err[:, 1].max()),
-            landings=len(log.landing_error),
-            landing_error_median_m=None if landing is None else float(np.median(landing)),
-            landing_error_max_m=None if landing is None else float(landing.max()),
-            landing_yaw_max_rad=max(log.landing_yaw) if log.landing_yaw else None,
-            stance_tilt_max=float(log.stance_tilt),
-            foot_slip_max=float(log.slip),
-            body_min_distance_m=(float(log.min_distance) if np.isfinite(log.min_distance)
-                                 else None),
-            body_within_sigma0=near is not None,
-            body_within_sigma0_time=None if near is None else near[0],
-            body_within_sigma0_while_moving=None if near is None else bool(near[1]),
-            body_speed_at_sigma0=None if near is None else near[2],
-            realtime_factor=self._ticks * self.tracker.dt_s / walk_s if walk_s > 0 else None,
-            setup_s=0.0,
-            physics_s=self.wall["physics"],
-            ik_s=self.wall["ik"],
-            kinematic=False,
-            foot_error_max=None,
-        )
+        walked_s = self._ticks * self.tracker.dt_s
+        return verdict_of(self.log, self.ended, self.message,
+                          walked_s / walk_s if walk_s > 0 else None, self.wall)
 
     def trace(self, rows: int) -> dict[str, np.ndarray]:
         log = self.log
@@ -420,6 +373,3 @@ class PhysicsBody:
                 "zmp_measured": pad(log.zmp, (2,)),
                 "q": pad(log.q, (self.m.nq,))}
 
-
-def _rms(errors: np.ndarray | None, axis: int) -> float | None:
-    return None if errors is None else float(np.sqrt(np.mean(errors[:, axis] ** 2)))

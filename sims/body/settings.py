@@ -11,6 +11,9 @@ from crowdwalk.wbc.ik import IkSettings
 from crowdwalk.wbc.stabilizer import DcmFeedback
 from crowdwalk.wbc.stabilizer.full import StabilizerGains
 
+#: The stabilisers a physics body can run.
+STABILIZERS = ("full", "dcm", "none")
+
 
 @dataclass(frozen=True)
 class Push:
@@ -30,12 +33,21 @@ class Push:
 
 @dataclass(frozen=True)
 class FullBodySettings:
-    #: DCM feedback on the IK's CoM target (``crowdwalk.wbc.stabilizer``); off: the plan alone.
-    stabilizer: bool = True
+    #: ``full``: the stabiliser on the robot's own sensors, with the IK re-anchored on the
+    #: measured soles (``crowdwalk.sims.body.balance``); ``dcm``: DCM feedback on the IK's CoM
+    #: target from MuJoCo's CoM state (``crowdwalk.wbc.stabilizer.dcm``); ``none``: the plan
+    #: alone.
+    stabilizer: str = "dcm"
     dcm: DcmFeedback = field(default_factory=DcmFeedback)
-    dynamics_filter: bool = False
-    full: bool = False
     gains: StabilizerGains = field(default_factory=StabilizerGains)
+    #: The multibody correction of the CoM reference (``crowdwalk.wbc.dynamics_filter``);
+    #: None: with ``full`` only.
+    dynamics_filter: bool | None = None
+    #: The servo targets ramp linearly from one IK tick's to the next over the tick's
+    #: physics steps, as a servo interpolates its setpoints at its own rate; otherwise each
+    #: tick's target is held (a step every 5 ms, which the stiff servos ring at). None: with
+    #: ``full`` only.
+    servo_interpolation: bool | None = None
     #: Critically damped rate of the CoM reference's move at rest (``crowdwalk.wbc.standing``)
     #: [rad/s].
     standing_rate: float = 4.0
@@ -65,7 +77,21 @@ class FullBodySettings:
         """IK ticks between two kept frames."""
         return max(1, round(1.0 / (self.frame_rate_hz * self.ik.dt_s)))
 
+    @property
+    def uses_dynamics_filter(self) -> bool:
+        if self.dynamics_filter is None:
+            return self.stabilizer == "full"
+        return self.dynamics_filter
+
+    @property
+    def interpolates_servos(self) -> bool:
+        if self.servo_interpolation is None:
+            return self.stabilizer == "full"
+        return self.servo_interpolation
+
     def __post_init__(self) -> None:
+        require(self.stabilizer in STABILIZERS, "stabilizer", f"one of {list(STABILIZERS)}",
+                self.stabilizer)
         require(self.fall_height_m > 0, "fall_height_m", "> 0 m", self.fall_height_m)
         require(self.settle_s >= 0, "settle_s", ">= 0 s", self.settle_s)
         require(self.frame_rate_hz > 0, "frame_rate_hz", "> 0 Hz", self.frame_rate_hz)

@@ -201,19 +201,19 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 def _cmd_episode(args: argparse.Namespace) -> int:
     try:
-        if args.no_stabilizer and not args.fullbody:
-            raise ValueError("--no-stabilizer: expected together with --fullbody")
+        if args.stabilizer is not None and not args.fullbody:
+            raise ValueError("--stabilizer: expected together with --fullbody")
         if args.kinematic and not args.fullbody:
             raise ValueError("--kinematic: expected together with --fullbody")
-        if args.no_stabilizer and args.kinematic:
-            raise ValueError("--no-stabilizer: expected without --kinematic (the kinematic body "
+        if args.stabilizer is not None and args.kinematic:
+            raise ValueError("--stabilizer: expected without --kinematic (the kinematic body "
                              "has no feedback)")
         if args.push is not None and (not args.fullbody or args.kinematic):
             raise ValueError("--push: expected together with --fullbody, in physics")
         if args.dynamics_filter and (not args.fullbody or args.kinematic):
             raise ValueError("--dynamics-filter: expected together with --fullbody, in physics")
         settings = FullBodySettings(push=parse_push(args.push) if args.push else None,
-                                    dynamics_filter=args.dynamics_filter)
+                                    dynamics_filter=args.dynamics_filter or None)
         default_profile = "talos" if args.fullbody else "paper"
         config = EpisodeConfig(M=args.M, Z=args.Z, seed=args.seed, pos_unc=args.pos_unc,
                                vel_unc=args.vel_unc, duration=args.duration, phase=args.phase,
@@ -223,7 +223,7 @@ def _cmd_episode(args: argparse.Namespace) -> int:
             check_writable(args.trace, "--trace")
         if args.rerun:
             check_writable(args.rerun, "--rerun")
-        body = (full_body(config, stabilizer=not args.no_stabilizer, settings=settings,
+        body = (full_body(config, stabilizer=args.stabilizer, settings=settings,
                           kinematic=args.kinematic) if args.fullbody else None)
     except ValueError as e:
         raise BadInput(f"crowdwalk episode: {_as_option(str(e))}") from None

@@ -6,6 +6,7 @@ import argparse
 
 from crowdwalk import __version__
 from crowdwalk.planner import profile_names
+from crowdwalk.sims.body.settings import STABILIZERS
 from crowdwalk.sims.scenario.perception import PERCEPTION_MODELS
 from crowdwalk.sims.study.grid import PRESETS
 
@@ -80,8 +81,9 @@ def build_parser() -> argparse.ArgumentParser:
     ep.add_argument("--stop-at", type=float, default=None, help="stop walking at this time [s]")
     ep.add_argument("--fullbody", action="store_true",
                     help="walk the plans with Talos in MuJoCo (default profile: talos)")
-    ep.add_argument("--no-stabilizer", action="store_true",
-                    help="full body: no DCM feedback, the plan alone")
+    ep.add_argument("--stabilizer", choices=STABILIZERS, default=None,
+                    help="full body: full (on the robot's own sensors), dcm (DCM feedback on "
+                         "the CoM target; the default) or none (the plan alone)")
     ep.add_argument("--dynamics-filter", action="store_true",
                     help="full body: correct the CoM reference for the body's angular momentum "
                          "(crowdwalk.wbc.dynamics_filter)")

@@ -13,7 +13,7 @@ single supports; the smaller of the two counts), with and without DCM feedback::
 from __future__ import annotations
 
 from crowdwalk.sims.body.factory import full_body
-from crowdwalk.sims.body.settings import FullBodySettings, Push
+from crowdwalk.sims.body.settings import STABILIZERS, FullBodySettings, Push
 from crowdwalk.sims.episode.loop import run_episode
 from crowdwalk.sims.scenario.config import EpisodeConfig
 from crowdwalk.sims.study.executors import local_executor
@@ -30,7 +30,7 @@ MAX_FORCE_N = 800.0
 RESOLUTION_N = 10.0
 
 
-def survives(case: str, stabilizer: bool, direction: str, force_n: float) -> bool:
+def survives(case: str, stabilizer: str, direction: str, force_n: float) -> bool:
     """Whether the body stands to the end after a push of ``force_n`` [N] at every instant of
     the case (one episode per instant)."""
     kwargs, times = CASES[case]
@@ -45,7 +45,7 @@ def survives(case: str, stabilizer: bool, direction: str, force_n: float) -> boo
     return True
 
 
-def largest_push(job: tuple[str, bool, str]) -> float | None:
+def largest_push(job: tuple[str, str, str]) -> float | None:
     """The largest force survived [N], to ``RESOLUTION_N``; None when the body falls
     without a push."""
     case, stabilizer, direction = job
@@ -60,18 +60,18 @@ def largest_push(job: tuple[str, bool, str]) -> float | None:
 
 def push_table(workers: int = 2) -> str:
     """Markdown: the largest push survived per situation, direction and feedback."""
-    jobs = [(c, s, d) for c in CASES for s in (True, False) for d in DIRECTIONS]
+    jobs = [(c, s, d) for c in CASES for s in STABILIZERS for d in DIRECTIONS]
     with local_executor(workers) as pool:
         forces = list(pool.map(largest_push, jobs))
     lines = ["| situation | feedback | " + " | ".join(DIRECTIONS) + " |",
              "|" + " --- |" * (len(DIRECTIONS) + 2)]
     for c in CASES:
-        for s in (True, False):
+        for s in STABILIZERS:
             cells = []
             for d in DIRECTIONS:
                 f = forces[jobs.index((c, s, d))]
                 cells.append("falls unpushed" if f is None else f"{f:.0f} N")
-            lines.append(f"| {c} | {'dcm' if s else 'none'} | " + " | ".join(cells) + " |")
+            lines.append(f"| {c} | {s} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 

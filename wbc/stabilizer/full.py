@@ -40,12 +40,13 @@ class StabilizerGains:
 
     #: Time constant of the DCM error's decay under the desired-ZMP feedback [s].
     dcm_time_constant_s: float = 0.25
-    #: The DCM shift of the CoM target (as in ``dcm``).
-    dcm: DcmFeedback = field(default_factory=DcmFeedback)
+    #: The DCM shift of the CoM target (as in ``dcm``, at a lower gain: the estimated DCM is
+    #: noisier than MuJoCo's, and the desired ZMP carries the rest of the feedback).
+    dcm: DcmFeedback = field(default_factory=lambda: DcmFeedback(gain=0.3))
     #: Desired CoPs stay this fraction of the sole's half sizes inside its edges [-].
     cop_margin: float = 0.15
     #: Ankle rate per N m of sole torque error [rad/(s N m)].
-    cop_admittance: float = 0.01
+    cop_admittance: float = 0.002
     #: Bound on each ankle's offset [rad].
     max_ankle_offset_rad: float = 0.1
     #: Height rate per N of foot-force difference error [m/(s N)].
@@ -53,13 +54,16 @@ class StabilizerGains:
     #: Bound on the soles' height difference [m].
     max_height_difference_m: float = 0.02
     #: CoM target rate per m of ZMP error [1/s].
-    com_admittance: float = 1.0
+    com_admittance: float = 0.0
     #: Bound on the CoM admittance's offset [m].
     max_com_offset_m: float = 0.03
     #: Every offset relaxes to zero with this time constant when its error vanishes [s].
     leak_time_s: float = 0.5
     #: A sole carries weight above this vertical force [N].
     contact_force_n: float = 30.0
+    #: The IK's soles on the floor move to where they are measured with this time
+    #: constant [s] (the floating base's re-anchoring).
+    anchor_time_s: float = 0.3
 
     def __post_init__(self) -> None:
         require(self.dcm_time_constant_s > 0, "dcm_time_constant_s", "> 0 s",

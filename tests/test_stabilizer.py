@@ -1,0 +1,179 @@
+"""The full stabiliser's parts: the ZMP distribution, the feedback laws' signs, the IK's
+re-anchoring (crowdwalk.wbc.stabilizer, crowdwalk.wbc.tracker, crowdwalk.sims.body.balance)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from crowdwalk.models.description import TALOS
+from crowdwalk.models.pinocchio_model import load
+from crowdwalk.planner.gait import BOTH, LEFT, RIGHT
+from crowdwalk.planner.plan import SupportPhase
+from crowdwalk.sims.body.balance import _move_base
+from crowdwalk.wbc.stabilizer.distribution import clamp_into_sole, distribute
+from crowdwalk.wbc.stabilizer.full import FullStabilizer, StabilizerGains
+from crowdwalk.wbc.tracker import FootScheduler
+
+HALF = np.array([0.09, 0.055])
+IDENTITY = np.array([np.eye(2), np.eye(2)])
+
+
+def _rot(yaw):
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s], [s, c]])
+
+
+@settings(max_examples=60, deadline=None)
+@given(step=st.floats(-0.3, 0.3), alpha=st.floats(0.0, 1.0), lateral=st.floats(-0.04, 0.04),
+       yaw=st.floats(-0.3, 0.3))
+def test_two_soles_realise_a_zmp_between_them(step, alpha, lateral, yaw):
+    """A desired ZMP on the segment between the soles, or beside it by less than the soles'
+    half width, is the net ZMP of the distributed CoPs; the shares sum to one."""
+    centres = np.array([[step, 0.1], [0.0, -0.1]])
+    rotations = np.array([_rot(yaw), _rot(yaw)])
+    a, b = centres
+    normal = np.array([-(a - b)[1], (a - b)[0]]) / np.linalg.norm(a - b)
+    zmp = alpha * a + (1 - alpha) * b + lateral * normal
+    cops, share = distribute(zmp, centres, rotations, HALF, (True, True))
+    assert share.sum() == pytest.approx(1.0)
+    assert np.all(share >= 0)
+    # The residual fits in each sole when it is shorter than the sole's inscribed half width.
+    np.testing.assert_allclose(share @ cops, zmp, atol=1e-12)
+
+
+@settings(max_examples=60, deadline=None)
+@given(x=st.floats(-0.5, 0.5), y=st.floats(-0.5, 0.5), yaw=st.floats(-math.pi, math.pi))
+def test_one_sole_clamps_the_zmp_into_itself(x, y, yaw):
+    centre = np.array([0.2, -0.1])
+    rotation = _rot(yaw)
+    cops, share = distribute(np.array([x, y]), np.array([centre, [0.0, 0.1]]),
+                             np.array([rotation, np.eye(2)]), HALF, (True, False))
+    np.testing.assert_array_equal(share, [1.0, 0.0])
+    local = rotation.T @ (cops[0] - centre)
+    assert np.all(np.abs(local) <= HALF + 1e-12)
+    inside = np.all(np.abs(rotation.T @ (np.array([x, y]) - centre)) <= HALF)
+    if inside:
+        np.testing.assert_allclose(cops[0], [x, y], atol=1e-12)
+    np.testing.assert_allclose(clamp_into_sole(cops[0], centre, rotation, HALF), cops[0],
+                               atol=1e-12)
+
+
+def _stabilizer(**gains):
+    return FullStabilizer(3.36, (0.21, 0.13), 0.005, StabilizerGains(**gains))
+
+
+def _soles():
+    return [(np.array([0.0, 0.1, 0.0]), np.eye(3)), (np.array([0.0, -0.1, 0.0]), np.eye(3))]
+
+
+def test_on_its_reference_the_stabiliser_changes_nothing():
+    """DCM on its reference and each sole pressing where it should: no ankle, height or CoM
+    offset, whatever the number of ticks."""
+    stab = _stabilizer()
+    c_ref = np.array([0.0, 0.0])
+    wrench = np.zeros((2, 6))
+    wrench[:, 2] = 450.0  # both soles press at their centres; the ZMP is the middle
+    for _ in range(50):
+        out = stab.command(c_ref, c_ref, c_ref, np.array([0.0, 0.0, 0.87]), np.zeros(3),
+                           wrench, _soles(), (True, True))
+    np.testing.assert_allclose(out.ankle_rad, 0.0, atol=1e-12)
+    np.testing.assert_allclose(out.height_m, 0.0, atol=1e-12)
+    np.testing.assert_allclose(out.com_m, c_ref, atol=1e-12)
+    np.testing.assert_allclose(out.zmp_measured_m, [0.0, 0.0], atol=1e-12)
+
+
+def test_a_lagging_body_asks_for_a_zmp_behind_it_and_a_com_ahead():
+    """xi behind its reference by 2 cm: the desired ZMP moves back by (1 + 1/(w T)) 2 cm and
+    the CoM target forward by the DCM gain's share."""
+    stab = _stabilizer()
+    wrench = np.zeros((2, 6))
+    wrench[:, 2] = 450.0
+    xi_ref = np.array([0.02, 0.0])
+    out = stab.command(np.zeros(2), xi_ref, np.zeros(2), np.array([0.0, 0.0, 0.87]),
+                       np.zeros(3), wrench, _soles(), (True, True))
+    gain = 1 + 1 / (3.36 * StabilizerGains().dcm_time_constant_s)
+    np.testing.assert_allclose(out.zmp_desired_m, [-gain * 0.02, 0.0], atol=1e-12)
+    assert out.com_m[0] == pytest.approx(StabilizerGains().dcm.gain * 0.02)
+
+
+def test_foot_damping_turns_the_toe_down_under_a_cop_behind_its_target():
+    """A stance sole pressing 3 cm behind its desired CoP (tau_y = +0.03 f_z): the ankle
+    pitch offset grows (toe down) at A_cop times the torque error; pressing too far out
+    (tau_x < 0 on the left sole) rolls it: the offsets follow the signs derived in the
+    module."""
+    stab = _stabilizer(cop_admittance=0.01, force_difference_admittance=0.0)
+    wrench = np.zeros((2, 6))
+    wrench[0, 2] = 880.0
+    wrench[0, 4] = 0.03 * 880.0  # CoP at x = -3 cm
+    wrench[0, 3] = -0.01 * 880.0  # CoP at y = -1 cm
+    centre = np.array([0.0, 0.1])  # CoM, DCM and ZMP references over the left sole's centre
+    out = stab.command(centre, centre, centre, np.array([0.0, 0.1, 0.87]), np.zeros(3), wrench,
+                       _soles(), (True, False))
+    assert out.ankle_rad[0, 0] == pytest.approx(0.005 * 0.01 * 0.03 * 880.0)
+    assert out.ankle_rad[0, 1] == pytest.approx(-0.005 * 0.01 * 0.01 * 880.0)
+    np.testing.assert_array_equal(out.ankle_rad[1], [0.0, 0.0])
+
+
+def test_the_less_loaded_sole_is_pushed_down():
+    """Double support, the ZMP wanted in the middle but the left sole carrying 200 N less:
+    the left sole's target goes down, the right one up, by as much."""
+    stab = _stabilizer(cop_admittance=0.0)
+    wrench = np.zeros((2, 6))
+    wrench[:, 2] = 340.0, 540.0
+    out = stab.command(np.zeros(2), np.zeros(2), np.zeros(2), np.array([0.0, 0.0, 0.87]),
+                       np.zeros(3), wrench, _soles(), (True, True))
+    assert out.height_m[0] < 0 < out.height_m[1]
+    assert out.height_m[0] == pytest.approx(-out.height_m[1])
+    assert out.height_m[1] == pytest.approx(0.005 * 2e-5 * 200.0 / 2)
+
+
+def test_gains_are_checked():
+    with pytest.raises(ValueError, match="dcm_time_constant_s"):
+        StabilizerGains(dcm_time_constant_s=0.0)
+    with pytest.raises(ValueError, match="cop_admittance"):
+        StabilizerGains(cop_admittance=-1.0)
+
+
+def test_a_reanchored_sole_starts_its_swing_where_it_is_and_lands_straight():
+    feet = FootScheduler(np.array([0.0, 0.1, 0.0]), np.array([0.0, -0.1, 0.0]), 0.2)
+    feet.shift(LEFT, np.array([0.02, -0.01]), 0.1)
+    both = feet.targets(0.05, SupportPhase(BOTH, (0.0, 0.0), 0.0, None, None))
+    np.testing.assert_allclose(both.left_m, [0.02, 0.09, 0.0])
+    assert both.left_yaw == pytest.approx(0.1)
+    phase = SupportPhase(RIGHT, (0.0, -0.1), 0.1, 0.8, (0.3, 0.1))
+    start = feet.targets(0.1 + 1e-6, phase)
+    np.testing.assert_allclose(start.left_m[:2], [0.02, 0.09], atol=1e-4)
+    assert start.left_yaw == pytest.approx(0.1, abs=1e-4)
+    mid = feet.targets(0.45, phase)
+    assert 0.0 < mid.left_yaw < 0.1
+    end = feet.targets(0.8, phase)
+    np.testing.assert_allclose(end.left_m, [0.3, 0.1, 0.0])
+    assert end.left_yaw == 0.0
+
+
+@settings(max_examples=20, deadline=None)
+@given(dx=st.floats(-0.05, 0.05), dy=st.floats(-0.05, 0.05), dyaw=st.floats(-0.3, 0.3))
+def test_moving_the_base_moves_a_sole_at_the_pivot_rigidly(dx, dy, dyaw):
+    """The IK's body turned about the vertical through a sole and moved: that sole moves by
+    exactly the shift and turns by the yaw; the joints are untouched."""
+    robot = load(TALOS)
+    model, data = robot.model, robot.data()
+    q = pin.neutral(model)
+    q[2] = 1.0
+    pin.framesForwardKinematics(model, data, q)
+    before = data.oMf[robot.left_sole].copy()
+    moved = q.copy()
+    _move_base(moved, before.translation[:2], np.array([dx, dy]), dyaw)
+    pin.framesForwardKinematics(model, data, moved)
+    after = data.oMf[robot.left_sole]
+    np.testing.assert_allclose(after.translation[:2], before.translation[:2] + [dx, dy],
+                               atol=1e-12)
+    turn = pin.log3(after.rotation @ before.rotation.T)
+    np.testing.assert_allclose(turn, [0.0, 0.0, dyaw], atol=1e-12)
+    np.testing.assert_array_equal(moved[7:], q[7:])

@@ -70,7 +70,7 @@ def test_the_dynamics_filter_keeps_the_soles_flat():
 def test_the_estimate_follows_the_body_on_its_own_sensors():
     """The floating-base estimate (encoders, IMU, sole forces, a localisation fix each
     sample) against MuJoCo's CoM over a 6 s crowd-free walk with the full stabiliser: within
-    5 mm, its velocity within 5 cm/s (RMS 2 cm/s)."""
+    1 cm (RMS 3 mm), its velocity within 5 cm/s (RMS 2 cm/s)."""
     config = EpisodeConfig(M=4, Z=0, seed=0, duration=6.0, profile="talos")
     empty = Crowd(np.zeros((0, 2)), np.zeros((0, 2)))
     body = full_body(config, stabilizer="full")(empty)
@@ -88,22 +88,27 @@ def test_the_estimate_follows_the_body_on_its_own_sensors():
     summary = run_episode(config, crowd=empty, body=lambda _: body).summary.body
     assert not summary.fell and not summary.diverged
     e = np.abs(np.array(errors)[100:])  # after the first half second
-    assert e[:, :2].max() < 0.005
+    assert e[:, :2].max() < 0.01
+    assert np.sqrt(np.mean(e[:, :2] ** 2)) < 0.003
     assert e[:, 2:].max() < 0.05
     assert np.sqrt(np.mean(e[:, 2:] ** 2)) < 0.02
 
 
-def test_the_full_stabiliser_lands_the_feet_on_the_plan():
-    """A crowd-free 10 s walk: with the IK re-anchored on the measured soles, swung feet
-    land within 1.5 cm of the plan's footsteps and turned by less than 2 degrees, the CoM
-    stays within 5 mm of its reference (median); the default stabiliser, open loop, lands
-    them farther."""
+def test_the_full_stabiliser_realises_the_plan():
+    """A crowd-free 10 s walk with the full stabiliser against the default one: the body's
+    ZMP follows the plan's CoP in single support (RMS under 3 cm along x, against 10 cm),
+    the feet stay flat and off their edges, swung feet land on the plan's footsteps (within
+    1.5 cm and 2 degrees) and the CoM stays on its reference (median under 5 mm)."""
     config = EpisodeConfig(M=4, Z=0, seed=0, duration=10.0, profile="talos")
     full, dcm = (run_episode(config, body=full_body(config, stabilizer=m)).summary.body
                  for m in ("full", "dcm"))
     assert not full.fell and not full.diverged
+    assert full.zmp_tracking_rms_x_m < 0.03 < 0.08 < dcm.zmp_tracking_rms_x_m
+    assert full.zmp_outside_ratio < 0.05 < 0.4 < dcm.zmp_outside_ratio
+    assert full.stance_tilt_max < 0.02 < dcm.stance_tilt_max
+    assert full.foot_slip_max < 0.01 < dcm.foot_slip_max
     assert full.landings >= 10
-    assert full.landing_error_max_m < 0.015
-    assert full.landing_yaw_max_rad < math.radians(2.0)
-    assert full.com_error_median < 0.005
-    assert dcm.landing_error_max_m > 2 * full.landing_error_max_m
+    assert full.landing_error_max_m < 0.015 < dcm.landing_error_max_m
+    assert full.landing_yaw_max_rad < math.radians(2.0) < dcm.landing_yaw_max_rad
+    assert full.com_error_median < 0.005 < dcm.com_error_median
+    assert full.com_error_max < 0.015

@@ -110,7 +110,7 @@ def test_crowd_free_walk_summary(capsys) -> None:
         (["--stabilizer", "full"],
          "crowdwalk episode: --stabilizer: expected together with --fullbody"),
         (["--fullbody", "--stabilizer", "wobbly"], "crowdwalk episode: argument --stabilizer: "
-         "invalid choice: 'wobbly' (choose from full, dcm, none)"),
+         "invalid choice: 'wobbly' (choose from 'full', 'dcm', 'none')"),
         (["--dynamics-filter"], "crowdwalk episode: --dynamics-filter: expected together with "
          "--fullbody, in physics"),
         (["--fullbody", "--kinematic", "--dynamics-filter"], "crowdwalk episode: "

@@ -16,6 +16,7 @@ from crowdwalk.models.pinocchio_model import load
 from crowdwalk.planner.gait import BOTH, LEFT, RIGHT
 from crowdwalk.planner.plan import SupportPhase
 from crowdwalk.sims.body.balance import _move_base
+from crowdwalk.sims.body.settings import FullBodySettings
 from crowdwalk.wbc.stabilizer.distribution import clamp_into_sole, distribute
 from crowdwalk.wbc.stabilizer.full import FullStabilizer, StabilizerGains
 from crowdwalk.wbc.tracker import FootScheduler
@@ -172,8 +173,16 @@ def test_moving_the_base_moves_a_sole_at_the_pivot_rigidly(dx, dy, dyaw):
     _move_base(moved, before.translation[:2], np.array([dx, dy]), dyaw)
     pin.framesForwardKinematics(model, data, moved)
     after = data.oMf[robot.left_sole]
-    np.testing.assert_allclose(after.translation[:2], before.translation[:2] + [dx, dy],
+    np.testing.assert_allclose(after.translation[:2], before.translation[:2] + np.array([dx, dy]),
                                atol=1e-12)
     turn = pin.log3(after.rotation @ before.rotation.T)
     np.testing.assert_allclose(turn, [0.0, 0.0, dyaw], atol=1e-12)
     np.testing.assert_array_equal(moved[7:], q[7:])
+
+
+def test_a_stabiliser_is_named():
+    assert FullBodySettings(stabilizer="full").uses_dynamics_filter
+    assert not FullBodySettings().uses_dynamics_filter
+    assert not FullBodySettings(stabilizer="full", servo_interpolation=False).interpolates_servos
+    with pytest.raises(ValueError, match="stabilizer: expected one of"):
+        FullBodySettings(stabilizer="wobbly")

@@ -14,7 +14,6 @@ from crowdwalk.models.posture import walking_posture
 from crowdwalk.planner import Navigator, WalkingMpc
 from crowdwalk.planner.qp import DaqpBackend, ProxsuiteBackend, QpBackend, QpProblem, QpResult
 from crowdwalk.sims.body.factory import full_body
-from crowdwalk.sims.body.settings import FullBodySettings
 from crowdwalk.sims.episode.loop import run_episode
 from crowdwalk.sims.scenario.config import EpisodeConfig
 from crowdwalk.sims.scenario.crowd import wall
@@ -169,18 +168,18 @@ def bench_wbc(seconds: float = 10.0) -> dict:
 
 def bench_fullbody(seconds: float = 10.0, repeats: int = 2) -> dict:
     """Real-time factor of a crowd-free full-body walk, split into physics, IK, the dynamics
-    filter and the rest; without and with the dynamics filter, alternately."""
+    filter and the rest; with the ``dcm`` and the ``full`` stabilisers, alternately."""
     print(f"machine: {machine()}")
     config = EpisodeConfig(M=4, Z=0, profile="talos", duration=seconds)
-    out: dict[str, list[dict]] = {"dcm": [], "dcm+filter": []}
+    out: dict[str, list[dict]] = {"dcm": [], "full": []}
     for _ in range(repeats):
-        for name, flt in (("dcm", False), ("dcm+filter", True)):
-            r = run_episode(config, body=full_body(
-                config, settings=FullBodySettings(dynamics_filter=flt)))
+        for name in out:
+            r = run_episode(config, body=full_body(config, stabilizer=name))
             b = r.summary.body
             wall = r.summary.wall_s - b.setup_s
             planning = sum(rec.wall_s for rec in r.replans)
-            filter_s = r.body.dynamics_filter.wall_s if flt else 0.0
+            dfilter = r.body.dynamics_filter
+            filter_s = dfilter.wall_s if dfilter is not None else 0.0
             rest = wall - b.physics_s - b.ik_s - planning - filter_s
             print(f"{name}: {seconds:.0f} s crowd-free walk on Talos (1 ms physics, 200 Hz IK), "
                   f"fell: {b.fell}")

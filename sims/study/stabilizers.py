@@ -1,0 +1,70 @@
+"""The stabilisers compared on crowd episodes that no gain was chosen on.
+
+200 full-body episodes per stabiliser: five cells over M, Z and the perception uncertainty,
+times the seeds ``SEEDS`` (1000 to 1039; the gains were chosen on the crowd-free walk, seed
+0), each 20 s on the talos profile, counted with the disagreement kinds of
+``crowdwalk.sims.study.validate``::
+
+    python -m crowdwalk.sims.study.stabilizers [full,dcm]
+"""
+
+from __future__ import annotations
+
+import collections
+import sys
+
+import numpy as np
+
+from crowdwalk.sims.body.factory import full_body
+from crowdwalk.sims.episode.loop import run_episode
+from crowdwalk.sims.scenario.config import EpisodeConfig
+from crowdwalk.sims.study.executors import local_executor
+from crowdwalk.sims.study.validate import disagreement
+
+#: (M, Z, position uncertainty [m], velocity uncertainty [m/s]).
+CELLS = ((1, 8, 0.0, 0.0), (4, 16, 0.0, 0.0), (8, 16, 0.15, 0.05), (4, 32, 0.3, 0.1),
+         (1, 16, 0.15, 0.0))
+SEEDS = range(1000, 1040)
+
+
+def run_one(job: tuple[int, int, float, float, int, str]) -> dict:
+    """One episode's summary (flat JSON), with its stabiliser and disagreement kind."""
+    m, z, pos_unc, vel_unc, seed, stabilizer = job
+    config = EpisodeConfig(M=m, Z=z, seed=seed, pos_unc=pos_unc, vel_unc=vel_unc,
+                           duration=20.0, profile="talos")
+    row = run_episode(config, body=full_body(config, stabilizer=stabilizer)).summary.to_dict()
+    row["stabilizer"] = stabilizer
+    row["kind"] = disagreement(row)
+    return row
+
+
+def compare(stabilizers: tuple[str, ...], workers: int = 2) -> tuple[str, list[dict]]:
+    """Markdown (``table``) and the rows of the episodes of every stabiliser."""
+    jobs = [(*cell, seed, s) for s in stabilizers for cell in CELLS for seed in SEEDS]
+    with local_executor(workers) as pool:
+        rows = list(pool.map(run_one, jobs))
+    return table(rows, stabilizers), rows
+
+
+def table(rows: list[dict], stabilizers: tuple[str, ...]) -> str:
+    """Markdown: per stabiliser, the disagreements by kind and the body's ZMP tracking."""
+    kinds = sorted({r["kind"] for r in rows if r["kind"]})
+    lines = ["| stabiliser | episodes | reduced collision-free | agree | "
+             + " | ".join(kinds) + " | ZMP vs plan CoP, RMS x, median | ZMP on an edge, median |",
+             "|" + " --- |" * (len(kinds) + 6)]
+    for s in stabilizers:
+        mine = [r for r in rows if r["stabilizer"] == s]
+        count = collections.Counter(r["kind"] for r in mine)
+        rms = [r["zmp_tracking_rms_x_m"] for r in mine if r["zmp_tracking_rms_x_m"] is not None]
+        lines.append(
+            f"| {s} | {len(mine)} | {sum(not r['collided'] for r in mine)} | {count[None]} | "
+            + " | ".join(str(count[k]) for k in kinds)
+            + f" | {100 * np.median(rms):.1f} cm | "
+            f"{100 * np.median([r['zmp_outside_ratio'] for r in mine]):.1f} % |")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    names = tuple(sys.argv[1].split(",")) if len(sys.argv) > 1 else ("full", "dcm")
+    table, _ = compare(names)
+    print(table)

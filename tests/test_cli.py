@@ -109,6 +109,10 @@ def test_crowd_free_walk_summary(capsys) -> None:
          "--stabilizer: expected without --kinematic (the kinematic body has no feedback)"),
         (["--stabilizer", "full"],
          "crowdwalk episode: --stabilizer: expected together with --fullbody"),
+        (["--plan-margin", "0.02"],
+         "crowdwalk episode: --plan-margin: expected together with --fullbody, in physics"),
+        (["--fullbody", "--plan-margin", "-0.01"],
+         "crowdwalk episode: --plan-margin: expected a finite number >= 0 [m], received -0.01"),
         (["--fullbody", "--stabilizer", "wobbly"], "crowdwalk episode: argument --stabilizer: "
          "invalid choice: 'wobbly' (choose from 'full', 'dcm', 'none')"),
         (["--dynamics-filter"], "crowdwalk episode: --dynamics-filter: expected together with "

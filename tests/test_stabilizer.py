@@ -16,7 +16,10 @@ from crowdwalk.models.pinocchio_model import load
 from crowdwalk.planner.gait import BOTH, LEFT, RIGHT
 from crowdwalk.planner.plan import SupportPhase
 from crowdwalk.sims.body.balance import _move_base
+from crowdwalk.sims.body.factory import full_body, with_plan_margin
 from crowdwalk.sims.body.settings import FullBodySettings
+from crowdwalk.sims.scenario.config import EpisodeConfig
+from crowdwalk.sims.scenario.crowd import Crowd
 from crowdwalk.wbc.stabilizer.distribution import clamp_into_sole, distribute
 from crowdwalk.wbc.stabilizer.full import FullStabilizer, StabilizerGains
 from crowdwalk.wbc.tracker import FootScheduler
@@ -186,3 +189,16 @@ def test_a_stabiliser_is_named():
     assert not FullBodySettings(stabilizer="full", servo_interpolation=False).interpolates_servos
     with pytest.raises(ValueError, match="stabilizer: expected one of"):
         FullBodySettings(stabilizer="wobbly")
+
+
+@pytest.mark.fullbody
+def test_a_plan_margin_plans_farther_and_checks_the_body_at_sigma0():
+    config = EpisodeConfig(M=4, Z=0, duration=1.0, profile="talos")
+    planned = with_plan_margin(config, 0.02)
+    assert planned.settings.min_distance_m == pytest.approx(config.settings.min_distance_m
+                                                            + 0.02)
+    body = full_body(planned, settings=FullBodySettings(stabilizer="full", plan_margin_m=0.02))(
+        Crowd(np.zeros((0, 2)), np.zeros((0, 2))))
+    assert body.sigma0_m == pytest.approx(config.settings.min_distance_m)
+    with pytest.raises(ValueError, match="plan_margin_m"):
+        FullBodySettings(plan_margin_m=-0.01)

@@ -49,7 +49,8 @@ class IkSettings:
     damping: float = 1e-6
     #: Share of the URDF velocity limits the IK may use.
     velocity_margin: float = 0.95
-    qp_max_iter: int = 200
+    #: proxsuite's iteration limit: a few ticks of a crowd episode need several hundred.
+    qp_max_iter: int = 1000
     #: Take the unconstrained optimum when it lies in the box; proxsuite solves the rest.
     solve_unconstrained_first: bool = True
 

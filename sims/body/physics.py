@@ -99,8 +99,8 @@ class PhysicsBody:
         self._landing: tuple[int, tuple[float, float]] | None = None  # stance to measure
         self._plan_at_rest = False
         self.standing = StandingReference((profile.foot_length_m, profile.foot_width_m),
-                                          s.standing_rate, s.capture_on_real_sole,
-                                          s.max_rest_offset_m)
+                                          s.standing_rate, s.captures_on_real_sole,
+                                          s.rest_offset_bound_m)
         self._nearest_person_m = float("inf")
         self._ticks = 0
         self._frame_every = s.frame_every

@@ -51,10 +51,16 @@ class FullBodySettings:
     #: Critically damped rate of the CoM reference's move at rest (``crowdwalk.wbc.standing``)
     #: [rad/s].
     standing_rate: float = 4.0
-    #: A plan that stops on one support is captured inside the real stance sole.
-    capture_on_real_sole: bool = True
+    #: A plan that stops on one support is captured inside the real stance sole. None: with
+    #: ``dcm`` and ``none`` only (``full`` puts the IK's soles where the real ones are).
+    capture_on_real_sole: bool | None = None
     #: Bound on the CoM reference's move towards the middle of the feet at rest [m].
-    max_rest_offset_m: float = 0.06
+    #: None: 6 cm with ``dcm`` and ``none``, 0 with ``full``, which balances in the plan's
+    #: captured state.
+    max_rest_offset_m: float | None = None
+    #: The plans keep this much more than the body's separation from people: the body's
+    #: verdict checks the episode's planned distance less this [m].
+    plan_margin_m: float = 0.0
     #: Robot-pedestrian contacts are scanned at every physics step once someone is this close
     #: to the CoM (capsule radius 0.25 m + the arms' reach, with room) [m].
     contact_scan_m: float = 1.5
@@ -84,6 +90,18 @@ class FullBodySettings:
         return self.dynamics_filter
 
     @property
+    def rest_offset_bound_m(self) -> float:
+        if self.max_rest_offset_m is None:
+            return 0.0 if self.stabilizer == "full" else 0.06
+        return self.max_rest_offset_m
+
+    @property
+    def captures_on_real_sole(self) -> bool:
+        if self.capture_on_real_sole is None:
+            return self.stabilizer != "full"
+        return self.capture_on_real_sole
+
+    @property
     def interpolates_servos(self) -> bool:
         if self.servo_interpolation is None:
             return self.stabilizer == "full"
@@ -92,6 +110,7 @@ class FullBodySettings:
     def __post_init__(self) -> None:
         require(self.stabilizer in STABILIZERS, "stabilizer", f"one of {list(STABILIZERS)}",
                 self.stabilizer)
+        require(self.plan_margin_m >= 0, "plan_margin_m", ">= 0 m", self.plan_margin_m)
         require(self.fall_height_m > 0, "fall_height_m", "> 0 m", self.fall_height_m)
         require(self.settle_s >= 0, "settle_s", ">= 0 s", self.settle_s)
         require(self.frame_rate_hz > 0, "frame_rate_hz", "> 0 Hz", self.frame_rate_hz)

@@ -16,6 +16,7 @@ import contextlib
 import dataclasses
 import json
 import logging
+import math
 import os
 import shutil
 import signal
@@ -23,7 +24,7 @@ import sys
 import threading
 from pathlib import Path
 
-from crowdwalk.sims.body.factory import full_body
+from crowdwalk.sims.body.factory import full_body, with_plan_margin
 from crowdwalk.sims.body.settings import FullBodySettings, Push
 from crowdwalk.sims.cli import bench
 from crowdwalk.sims.cli.parser import WEB_VIEWER_PORT, BadInput, build_parser
@@ -212,13 +213,21 @@ def _cmd_episode(args: argparse.Namespace) -> int:
             raise ValueError("--push: expected together with --fullbody, in physics")
         if args.dynamics_filter and (not args.fullbody or args.kinematic):
             raise ValueError("--dynamics-filter: expected together with --fullbody, in physics")
+        if args.plan_margin and (not args.fullbody or args.kinematic):
+            raise ValueError("--plan-margin: expected together with --fullbody, in physics")
+        if not (math.isfinite(args.plan_margin) and args.plan_margin >= 0):
+            raise ValueError(f"--plan-margin: expected a finite number >= 0 [m], received "
+                             f"{args.plan_margin}")
         settings = FullBodySettings(push=parse_push(args.push) if args.push else None,
-                                    dynamics_filter=args.dynamics_filter or None)
+                                    dynamics_filter=args.dynamics_filter or None,
+                                    plan_margin_m=args.plan_margin)
         default_profile = "talos" if args.fullbody else "paper"
         config = EpisodeConfig(M=args.M, Z=args.Z, seed=args.seed, pos_unc=args.pos_unc,
                                vel_unc=args.vel_unc, duration=args.duration, phase=args.phase,
                                profile=args.profile or default_profile, stop_at=args.stop_at,
                                perception=args.perception)
+        if args.plan_margin:
+            config = with_plan_margin(config, args.plan_margin)
         if args.trace:
             check_writable(args.trace, "--trace")
         if args.rerun:

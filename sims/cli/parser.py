@@ -87,6 +87,9 @@ def build_parser() -> argparse.ArgumentParser:
     ep.add_argument("--dynamics-filter", action="store_true",
                     help="full body: correct the CoM reference for the body's angular momentum "
                          "(crowdwalk.wbc.dynamics_filter)")
+    ep.add_argument("--plan-margin", type=float, default=0.0, metavar="M",
+                    help="full body: plans keep M [m] more than sigma0 from people, the body is "
+                         "checked at sigma0 (docs/results/stabilizer.md uses 0.02 with full)")
     ep.add_argument("--kinematic", action="store_true",
                     help="full body without physics: the IK on its own model")
     ep.add_argument("--push", default=None, metavar="FX,FY[,FZ]@T",

@@ -3,19 +3,23 @@
 200 full-body episodes per stabiliser: five cells over M, Z and the perception uncertainty,
 times the seeds ``SEEDS`` (1000 to 1039; the gains were chosen on the crowd-free walk, seed
 0), each 20 s on the talos profile, counted with the disagreement kinds of
-``crowdwalk.sims.study.validate``::
+``crowdwalk.sims.study.validate``. With ``full`` the plans keep ``PLAN_MARGIN_M`` more than
+sigma0 from people, and the body is checked at sigma0 (``with_plan_margin``); ``dcm`` and
+``none`` plan and are checked at sigma0::
 
-    python -m crowdwalk.sims.study.stabilizers [full,dcm]
+    python -m crowdwalk.sims.study.stabilizers [full,dcm [ROWS.json]]
 """
 
 from __future__ import annotations
 
 import collections
+import json
 import sys
 
 import numpy as np
 
-from crowdwalk.sims.body.factory import full_body
+from crowdwalk.sims.body.factory import full_body, with_plan_margin
+from crowdwalk.sims.body.settings import FullBodySettings
 from crowdwalk.sims.episode.loop import run_episode
 from crowdwalk.sims.scenario.config import EpisodeConfig
 from crowdwalk.sims.study.executors import local_executor
@@ -25,6 +29,8 @@ from crowdwalk.sims.study.validate import disagreement
 CELLS = ((1, 8, 0.0, 0.0), (4, 16, 0.0, 0.0), (8, 16, 0.15, 0.05), (4, 32, 0.3, 0.1),
          (1, 16, 0.15, 0.0))
 SEEDS = range(1000, 1040)
+#: Twice the largest CoM tracking error of ``full`` crowd-free (8.7 mm over 20 s) [m].
+PLAN_MARGIN_M = 0.02
 
 
 def run_one(job: tuple[int, int, float, float, int, str]) -> dict:
@@ -32,7 +38,10 @@ def run_one(job: tuple[int, int, float, float, int, str]) -> dict:
     m, z, pos_unc, vel_unc, seed, stabilizer = job
     config = EpisodeConfig(M=m, Z=z, seed=seed, pos_unc=pos_unc, vel_unc=vel_unc,
                            duration=20.0, profile="talos")
-    row = run_episode(config, body=full_body(config, stabilizer=stabilizer)).summary.to_dict()
+    margin = PLAN_MARGIN_M if stabilizer == "full" else 0.0
+    config = with_plan_margin(config, margin)
+    settings = FullBodySettings(stabilizer=stabilizer, plan_margin_m=margin)
+    row = run_episode(config, body=full_body(config, settings=settings)).summary.to_dict()
     row["stabilizer"] = stabilizer
     row["kind"] = disagreement(row)
     return row
@@ -49,22 +58,24 @@ def compare(stabilizers: tuple[str, ...], workers: int = 2) -> tuple[str, list[d
 def table(rows: list[dict], stabilizers: tuple[str, ...]) -> str:
     """Markdown: per stabiliser, the disagreements by kind and the body's ZMP tracking."""
     kinds = sorted({r["kind"] for r in rows if r["kind"]})
-    lines = ["| stabiliser | episodes | reduced collision-free | agree | "
-             + " | ".join(kinds) + " | ZMP vs plan CoP, RMS x, median | ZMP on an edge, median |",
-             "|" + " --- |" * (len(kinds) + 6)]
+    header = ["stabiliser", "episodes", "reduced collision-free", "agree", *kinds,
+              "ZMP vs plan CoP, RMS x, median", "ZMP on an edge, median"]
+    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
     for s in stabilizers:
         mine = [r for r in rows if r["stabilizer"] == s]
         count = collections.Counter(r["kind"] for r in mine)
         rms = [r["zmp_tracking_rms_x_m"] for r in mine if r["zmp_tracking_rms_x_m"] is not None]
-        lines.append(
-            f"| {s} | {len(mine)} | {sum(not r['collided'] for r in mine)} | {count[None]} | "
-            + " | ".join(str(count[k]) for k in kinds)
-            + f" | {100 * np.median(rms):.1f} cm | "
-            f"{100 * np.median([r['zmp_outside_ratio'] for r in mine]):.1f} % |")
+        cells = [s, len(mine), sum(not r["collided"] for r in mine), count[None],
+                 *(count[k] for k in kinds), f"{100 * np.median(rms):.1f} cm",
+                 f"{100 * np.median([r['zmp_outside_ratio'] for r in mine]):.1f} %"]
+        lines.append("| " + " | ".join(map(str, cells)) + " |")
     return "\n".join(lines)
 
 
 if __name__ == "__main__":
     names = tuple(sys.argv[1].split(",")) if len(sys.argv) > 1 else ("full", "dcm")
-    table, _ = compare(names)
-    print(table)
+    text, rows = compare(names)
+    if len(sys.argv) > 2:  # the rows as JSON
+        with open(sys.argv[2], "w") as f:
+            json.dump(rows, f, default=str)
+    print(text)

@@ -187,6 +187,11 @@ def test_a_stabiliser_is_named():
     assert FullBodySettings(stabilizer="full").uses_dynamics_filter
     assert not FullBodySettings().uses_dynamics_filter
     assert not FullBodySettings(stabilizer="full", servo_interpolation=False).interpolates_servos
+    # The open-loop body's adjustments at stops, off under full.
+    dcm, full = FullBodySettings(), FullBodySettings(stabilizer="full")
+    assert (dcm.rest_offset_bound_m, full.rest_offset_bound_m) == (0.06, 0.0)
+    assert dcm.captures_on_real_sole and not full.captures_on_real_sole
+    assert (dcm.set_down_bound_s, full.set_down_bound_s) == (0.4, math.inf)
     with pytest.raises(ValueError, match="stabilizer: expected one of"):
         FullBodySettings(stabilizer="wobbly")
 

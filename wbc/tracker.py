@@ -129,7 +129,7 @@ class WholeBodyTracker:
     """
 
     def __init__(self, robot: PinocchioRobot, profile: RobotProfile, q_walk: np.ndarray,
-                 settings: IkSettings | None = None) -> None:
+                 settings: IkSettings | None = None, set_down_s: float = SET_DOWN_S) -> None:
         self.robot = robot
         self.profile = profile
         self.ik = DifferentialIk(robot, q_walk, settings)
@@ -143,7 +143,7 @@ class WholeBodyTracker:
         pin.framesForwardKinematics(robot.model, data, self.q0)
         self.feet = FootScheduler(data.oMf[robot.left_sole].translation,
                                   data.oMf[robot.right_sole].translation,
-                                  profile.stance_width_m)
+                                  profile.stance_width_m, set_down_s)
         self._hip_reach = self._leg_length(data)
         self.omega = profile.omega
         self._transitions: dict[float, tuple[np.ndarray, np.ndarray]] = {}

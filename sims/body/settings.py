@@ -10,6 +10,7 @@ from crowdwalk.planner.params import require
 from crowdwalk.wbc.ik import IkSettings
 from crowdwalk.wbc.stabilizer import DcmFeedback
 from crowdwalk.wbc.stabilizer.full import StabilizerGains
+from crowdwalk.wbc.tracker import SET_DOWN_S
 
 #: The stabilisers a physics body can run.
 STABILIZERS = ("full", "dcm", "none")
@@ -61,6 +62,10 @@ class FullBodySettings:
     #: The plans keep this much more than the body's separation from people: the body's
     #: verdict checks the episode's planned distance less this [m].
     plan_margin_m: float = 0.0
+    #: A plan that stops on one support sets the free foot down this long after lift-off
+    #: (``crowdwalk.wbc.tracker``) [s]. None: 0.4 s with ``dcm`` and ``none``; with ``full``
+    #: at the support's nominal end.
+    set_down_s: float | None = None
     #: Robot-pedestrian contacts are scanned at every physics step once someone is this close
     #: to the CoM (capsule radius 0.25 m + the arms' reach, with room) [m].
     contact_scan_m: float = 1.5
@@ -94,6 +99,12 @@ class FullBodySettings:
         if self.max_rest_offset_m is None:
             return 0.0 if self.stabilizer == "full" else 0.06
         return self.max_rest_offset_m
+
+    @property
+    def set_down_bound_s(self) -> float:
+        if self.set_down_s is None:
+            return math.inf if self.stabilizer == "full" else SET_DOWN_S
+        return self.set_down_s
 
     @property
     def captures_on_real_sole(self) -> bool:

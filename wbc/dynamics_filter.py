@@ -93,7 +93,7 @@ class DynamicsFilter:
         self.ik = DifferentialIk(robot, tracker.ik.posture.q_ref,
                                  replace(tracker.ik.settings, dt_s=s.tick_s))
         self.data = self.ik.data
-        self.mass = float(sum(i.mass for i in self.model.inertias))
+        self.mass = robot.mass_kg
         self.omega = w = tracker.omega
         self.height_m = tracker.profile.com_height_m
         per_sample = round(sample_s / s.tick_s)
@@ -139,14 +139,16 @@ class DynamicsFilter:
         ahead, and restarts the shadow body from the IK's configuration ``q_body (nq,)``.
         """
         w0 = time.perf_counter()
-        times, plan_com = self._plan_nodes(t_s, preview)
+        # The plan's samples the rollout reaches, each read once.
+        samples = [preview.sample(j) for j in range(-(-self.n // self.per_sample))]
+        times, plan_com = self._plan_nodes(t_s, samples)
         n = times.size
         dc_prev = np.empty((n, 2))
         for k in (0, 1):
             dc_prev[:, k] = (np.interp(times, self._times, self._shift[:, k])
                              if self._times.size else 0.0)
         try:
-            com, momentum = self._rollout(t_s, preview, times, plan_com + dc_prev + offset_m)
+            com, momentum = self._rollout(samples, times, plan_com + dc_prev + offset_m)
         except IkError:
             self.q = q_body.copy()
             self.failed_rollouts += 1
@@ -165,25 +167,24 @@ class DynamicsFilter:
             self._past.append((float(inner[k]), residual[k].copy()))
         self.wall_s += time.perf_counter() - w0
 
-    def _plan_nodes(self, t_s: float, preview: PlanPreview):
+    def _plan_nodes(self, t_s: float, samples: list):
         """Node times ``(n + 2,)``, node ``i`` at ``t_s + (i - 1) tick``, and the plan's CoM
         ``(n + 2, 2)`` there: node 1 is now, node 0 one tick back (first order)."""
         n, per = self.n, self.per_sample
         dt = self.settings.tick_s
         times = t_s + dt * np.arange(-1, n + 1)
         com = np.empty((n + 2, 2))
-        x0, _, _ = preview.sample(0)
+        x0 = samples[0][0]
         com[0] = x0[:, 0] - dt * x0[:, 1]
         com[1] = x0[:, 0]
-        for j in range(-(-n // per)):
-            x, u, _ = preview.sample(j)
+        for j, (x, u, _) in enumerate(samples):
             states = self._a @ x.T + self._b[:, :, None] * u  # (per, 3, 2)
             start = 2 + j * per
             m = min(per, n + 2 - start)
             com[start:start + m] = states[:m, 0]
         return times, com
 
-    def _rollout(self, t_s, preview, times, com_targets):
+    def _rollout(self, samples, times, com_targets):
         """The IK rolled out over the nodes; CoM ``(n + 1, 3)`` at nodes 0..n and the
         centroidal momentum ``(n, 6)`` over each tick. The rollout's body moves on to its
         configuration at the end of the sample."""
@@ -197,7 +198,7 @@ class DynamicsFilter:
         target = np.array([0.0, 0.0, self.height_m])
         for i in range(n):
             t = times[i + 2]
-            _, _, phase = preview.sample(i // per)
+            phase = samples[i // per][2]
             targets = feet.targets(t, phase)
             target[:2] = com_targets[i + 2]
             ik.com.set_target(target)

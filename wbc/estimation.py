@@ -56,7 +56,7 @@ class FloatingBaseEstimator:
         self._blend = 1.0 - np.exp(-dt_s / velocity_filter_s)
         self._cops = np.zeros((2, 3))  # each sole's centre of pressure, sole axes [m]
         self.dt_s = dt_s
-        self.mass = float(sum(i.mass for i in self.model.inertias))
+        self.mass = robot.mass_kg
         self.com = pin.centerOfMass(self.model, self.data, self.q).copy()
         self.com_vel = np.zeros(3)
         #: Each sole's estimated (position (3,), rotation (3, 3)) in the world.
@@ -96,9 +96,8 @@ class FloatingBaseEstimator:
         for k in (0, 1):
             rotation_k = data.oMf[self.soles[k]].rotation
             if loaded[k]:
-                f = forces_z[k]
                 cop = self._cops[k]
-                cop[:] = -wrench[k, 4] / f, wrench[k, 3] / f, 0.0
+                cop[:] = centre_of_pressure(wrench[k])
                 if self.anchors[k] is None:
                     p = base + relative[k]
                     p[2] = -(rotation_k @ cop)[2]  # the CoP on the floor
@@ -127,7 +126,7 @@ class FloatingBaseEstimator:
                     velocity -= weights[k] * (motion.linear + np.cross(motion.angular, arm))
             q[:3] = position / total
             v[:3] = rotation.T @ (velocity / total)
-        else:  # in the air: carry on at the last velocity
+        else:  # in the air: the base stays where it was, at rest
             q[:3] = base
         for k in (0, 1):
             self.world_from_soles[k][0][:] = q[:3] + relative[k]
@@ -139,6 +138,12 @@ class FloatingBaseEstimator:
             force += (self.world_from_soles[k][1] @ wrench[k, :3])[:2]
         self.com_vel[:2] += self.dt_s * force / self.mass
         self.com_vel += self._blend * (com_vel - self.com_vel)
+
+
+def centre_of_pressure(wrench: np.ndarray) -> np.ndarray:
+    """A sole's centre of pressure ``(3,)`` in its own axes [m], on its plane, from the
+    floor's wrench on it ``(6,)`` (force [N], torque about the sole frame [N m])."""
+    return np.array([-wrench[4] / wrench[2], wrench[3] / wrench[2], 0.0])
 
 
 def _com(model: pin.Model, data: pin.Data, q: np.ndarray,

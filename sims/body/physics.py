@@ -82,7 +82,8 @@ class PhysicsBody:
         self.stabilizer = DcmStabilizer(profile.omega, s.dcm) if s.stabilizer == "dcm" else None
         self.dynamics_filter = (DynamicsFilter(self.tracker, sample_s) if s.uses_dynamics_filter
                                 else None)
-        #: (previous, new) servo targets when they are interpolated within a tick.
+        #: (previous, new, new - previous) servo targets when they are interpolated within
+        #: a tick.
         self._ramp = None
         self.balance = (BalanceLoop(self.mj, self.jmap, self.robot, desc, self.tracker.q0,
                                     profile.omega, s.ik.dt_s, s.gains)
@@ -110,7 +111,7 @@ class PhysicsBody:
         self.log = BodyLog()
         self._reset()
         if s.interpolates_servos:
-            self._ramp = (self.d.ctrl.copy(), self.d.ctrl.copy())
+            self._ramp = (self.d.ctrl.copy(), self.d.ctrl.copy(), np.zeros_like(self.d.ctrl))
         self.ended: str | None = None  # "fell" or "diverged"
         self.message: str | None = None
         self.wall = {"physics": 0.0, "ik": 0.0}
@@ -197,6 +198,7 @@ class PhysicsBody:
                 ramp = self._ramp
                 if ramp is not None:  # the servo targets interpolated at the physics rate
                     ramp[1][:] = d.ctrl
+                    np.subtract(ramp[1], ramp[0], out=ramp[2])
                 for step in range(1, self.steps_per_tick + 1):
                     if scan:  # the crowd moves every step
                         place(d, self.mj.pedestrian_mocap,
@@ -204,8 +206,8 @@ class PhysicsBody:
                     elif step == 1 and self.crowd.size:
                         place(d, self.mj.pedestrian_mocap, self.crowd.at(t_tick))
                     if ramp is not None:
-                        share = step / self.steps_per_tick
-                        np.add(ramp[0], share * (ramp[1] - ramp[0]), out=d.ctrl)
+                        np.multiply(ramp[2], step / self.steps_per_tick, out=d.ctrl)
+                        d.ctrl += ramp[0]
                     mujoco.mj_step(m, d)
                     if balance is not None:
                         balance.accumulate(d)

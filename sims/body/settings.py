@@ -88,35 +88,32 @@ class FullBodySettings:
         """IK ticks between two kept frames."""
         return max(1, round(1.0 / (self.frame_rate_hz * self.ik.dt_s)))
 
+    def _by_stabilizer(self, value, with_full, otherwise):
+        """``value``, or when it is None the default of the stabiliser: ``with_full`` under
+        ``full``, else ``otherwise``."""
+        if value is not None:
+            return value
+        return with_full if self.stabilizer == "full" else otherwise
+
     @property
     def uses_dynamics_filter(self) -> bool:
-        if self.dynamics_filter is None:
-            return self.stabilizer == "full"
-        return self.dynamics_filter
+        return self._by_stabilizer(self.dynamics_filter, True, False)
 
     @property
     def rest_offset_bound_m(self) -> float:
-        if self.max_rest_offset_m is None:
-            return 0.0 if self.stabilizer == "full" else 0.06
-        return self.max_rest_offset_m
+        return self._by_stabilizer(self.max_rest_offset_m, 0.0, 0.06)
 
     @property
     def set_down_bound_s(self) -> float:
-        if self.set_down_s is None:
-            return math.inf if self.stabilizer == "full" else SET_DOWN_S
-        return self.set_down_s
+        return self._by_stabilizer(self.set_down_s, math.inf, SET_DOWN_S)
 
     @property
     def captures_on_real_sole(self) -> bool:
-        if self.capture_on_real_sole is None:
-            return self.stabilizer != "full"
-        return self.capture_on_real_sole
+        return self._by_stabilizer(self.capture_on_real_sole, False, True)
 
     @property
     def interpolates_servos(self) -> bool:
-        if self.servo_interpolation is None:
-            return self.stabilizer == "full"
-        return self.servo_interpolation
+        return self._by_stabilizer(self.servo_interpolation, True, False)
 
     def __post_init__(self) -> None:
         require(self.stabilizer in STABILIZERS, "stabilizer", f"one of {list(STABILIZERS)}",

@@ -30,8 +30,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from crowdwalk.planner.params import require
+from crowdwalk.wbc.estimation import centre_of_pressure
 from crowdwalk.wbc.stabilizer.dcm import DcmFeedback, DcmStabilizer
-from crowdwalk.wbc.stabilizer.distribution import clamp_into_sole, distribute
+from crowdwalk.wbc.stabilizer.distribution import distribute
 
 
 @dataclass(frozen=True)
@@ -130,7 +131,7 @@ class FullStabilizer:
             zmp = np.zeros(2)
             for k in (0, 1):
                 if fz[k] > 0:
-                    local = np.array([-wrench[k, 4] / fz[k], wrench[k, 3] / fz[k], 0.0])
+                    local = centre_of_pressure(wrench[k])
                     zmp += fz[k] * (centres[k] + (world_from_soles[k][1] @ local)[:2])
             out.zmp_measured_m = zmp / total
         else:
@@ -165,4 +166,4 @@ class FullStabilizer:
         return out
 
 
-__all__ = ["FullStabilizer", "StabilizerCommand", "StabilizerGains", "clamp_into_sole"]
+__all__ = ["FullStabilizer", "StabilizerCommand", "StabilizerGains"]

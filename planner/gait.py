@@ -162,15 +162,21 @@ class Schedule:
     def state_at(self, e: int, footsteps_m: np.ndarray, settings: MpcSettings) -> GaitState:
         """The gait state after executing ``e`` samples of a plan of this schedule.
 
-        At ``e >= n`` the plan is over and the robot is captured on its last support: a later
-        plan starts a full single support on that foot before the next touch-down.
+        At ``e >= n`` the plan is over and the robot is captured on its last support. The step
+        cycle runs on through the rest: a later plan touches down at a double support of the
+        cycle (a whole number of step cycles after the end of the last block), the first one
+        that leaves a full single support on that foot, so 7 to 14 samples away. A period M
+        that divides the step cycle so keeps re-planning at the same instants of the step.
         """
+        step = settings.step_samples
         if e < self.n:
             block = next(b for b in reversed(self.blocks) if b.start <= e)
             samples_left = None if block.length is None else block.start + block.length - e
         else:
             block = self.blocks[-1]
-            samples_left = settings.step_samples - 1  # a full single support
+            end = (self.state.samples_left if block.start == 0
+                   else block.start + (block.length or step))
+            samples_left = (step - 1) + (end - e - (step - 1)) % step
         centre = self._block_centre(block, footsteps_m)
         steps_to_stop = self.state.steps_to_stop
         if steps_to_stop is not None:

@@ -1,6 +1,8 @@
 """The step cycle through a rest: after a plan runs to its end, the next touch-down waits for
 the cycle's next double support that leaves a full single support."""
 
+from typing import ClassVar
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -33,7 +35,7 @@ def test_a_rest_keeps_the_step_cycle(samples_left, n, rest) -> None:
 class _Recording(Navigator):
     """A navigator that notes the gait state of every successful walking re-plan."""
 
-    log: list = []
+    log: ClassVar[list] = []
 
     def replan(self, k, *args, **kwargs):
         gait = self.gait()

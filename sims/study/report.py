@@ -10,11 +10,13 @@ uncertainty). The paired comparison uses the fact that every M sees the same cro
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
 
+from crowdwalk.sims.study.findings import Finding, findings, findings_lines
 from crowdwalk.sims.study.stats import mcnemar_exact, wilson
 from crowdwalk.sims.study.store import Store
 from crowdwalk.sims.study.sweep import STUDY_COLUMNS
@@ -168,6 +170,14 @@ def _csv(path: Path, cells: dict[tuple, Cell], names: tuple[str, ...]) -> None:
                         f"{c.interval[0]:.6f}", f"{c.interval[1]:.6f}", c.moving])
 
 
+def _findings_csv(path: Path, found: list[Finding]) -> None:
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow([field.name for field in dataclasses.fields(Finding)])
+        for item in found:
+            w.writerow(dataclasses.astuple(item))
+
+
 def build_report(rows: list[dict]) -> tuple[str, dict]:
     """Markdown text and the tables."""
     a, b = table_a(rows), table_b(rows)
@@ -180,6 +190,8 @@ def build_report(rows: list[dict]) -> tuple[str, dict]:
              f"{', '.join(models)}; step region {'; '.join(regions)}.", "",
              "Each cell: collisions/episodes (rate [95 % Wilson interval]), and the "
              "collisions that happened while the robot was moving.", ""]
+    found = findings(rows)
+    lines += findings_lines(found)
     lines += _markdown("Table A: collisions per planning period M and crowd size Z", a, "M",
                        str, lambda z: f"Z = {z}")
     lines += _markdown("Table B: collisions per uncertainty (position, velocity) and M", b,
@@ -197,7 +209,7 @@ def build_report(rows: list[dict]) -> tuple[str, dict]:
         lines.append("")
     lines += _paired_m_lines(rows)
     lines += _metrics_lines(rows)
-    return "\n".join(lines), {"A": a, "B": b, "paired": pairs}
+    return "\n".join(lines), {"A": a, "B": b, "paired": pairs, "findings": found}
 
 
 def failed_section(failed: list[dict], shown: int = 20) -> list[str]:
@@ -242,6 +254,7 @@ def write_report(db: str | Path, out: str | Path | None) -> str:
         for suffix, tables in files:
             _csv(out / f"table_a{suffix}.csv", tables["A"], ("M", "Z"))
             _csv(out / f"table_b{suffix}.csv", tables["B"], ("pos_unc", "vel_unc", "M"))
+            _findings_csv(out / f"findings{suffix}.csv", tables["findings"])
             _plots(out, tables, suffix)
     return text
 

@@ -370,12 +370,31 @@ class _RemainderChecker(EpisodeObserver):
 
 
 @pytest.mark.parametrize("M", [1, 4, 8])
-def test_recursive_feasibility_of_the_remainder(M: int) -> None:
+@pytest.mark.parametrize(("model", "pos_unc", "vel_unc"),
+                         [("persistent", 0.0, 0.0), ("none", 0.3, 0.1),
+                          ("persistent", 0.3, 0.1)])
+def test_recursive_feasibility_of_the_remainder(M: int, model, pos_unc, vel_unc) -> None:
+    """Exact estimates, or errors kept per person: each later prediction lies inside the
+    earlier one, so the previous plan's remainder stays feasible under uncertainty too."""
     mpc = WalkingMpc(profile("paper"))
     total = 0
     for seed in range(4):
         checker = _RemainderChecker(mpc, M)
-        run_episode(EpisodeConfig(M=M, Z=32, seed=seed), observer=checker)
+        run_episode(EpisodeConfig(M=M, Z=32, seed=seed, pos_unc=pos_unc, vel_unc=vel_unc,
+                                  perception=model), observer=checker)
         assert checker.worst <= 1e-6
         total += checker.checked
     assert total >= 10
+
+
+def test_redrawn_errors_break_the_remainder() -> None:
+    """Errors drawn afresh at every re-plan move the predictions: the previous plan's
+    remainder violates the new QP (by 0.3 to 0.6 m on these episodes)."""
+    mpc = WalkingMpc(profile("paper"))
+    worst = 0.0
+    for seed in range(4):
+        checker = _RemainderChecker(mpc, 4)
+        run_episode(EpisodeConfig(M=4, Z=32, seed=seed, pos_unc=0.3, vel_unc=0.1,
+                                  perception="redrawn"), observer=checker)
+        worst = max(worst, checker.worst)
+    assert worst > 0.1

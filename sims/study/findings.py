@@ -77,6 +77,12 @@ class Finding:
     high: float
     verdict: str  # agrees, differs (here higher / lower), contradicts, inconclusive
 
+    def figure(self) -> str:
+        """This study's figure and its interval, in per cent."""
+        if not np.isfinite(self.estimate):
+            return "-"
+        return f"{100 * self.estimate:.0f} % [{100 * self.low:.0f}, {100 * self.high:.0f}]"
+
 
 def _no_unc(uncs: list) -> list:
     return [u for u in uncs if u == (0.0, 0.0)]
@@ -195,6 +201,5 @@ def findings_lines(found: list[Finding]) -> list[str]:
              "", "| the paper's claim | paper | here [95 % interval] | verdict |",
              "| --- | --- | --- | --- |"]
     for f in found:
-        lines.append(f"| {f.claim} | {f.paper} | {100 * f.estimate:.0f} % "
-                     f"[{100 * f.low:.0f}, {100 * f.high:.0f}] | {f.verdict} |")
+        lines.append(f"| {f.claim} | {f.paper} | {f.figure()} | {f.verdict} |")
     return [*lines, ""]

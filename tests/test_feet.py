@@ -7,6 +7,8 @@ from hypothesis import strategies as st
 
 from crowdwalk.planner.gait import LEFT, RIGHT
 from crowdwalk.planner.plan import SupportPhase
+from crowdwalk.sims.body.settings import FullBodySettings
+from crowdwalk.wbc.swing import APEX_M, SwingTrajectory
 from crowdwalk.wbc.tracker import SET_DOWN_S, FootScheduler
 
 DT = 0.005  # IK tick [s]
@@ -82,3 +84,31 @@ def test_a_moved_footstep_bends_the_swing_without_a_jump(at_s: float, x: float,
     assert np.linalg.norm(step[k]) < np.linalg.norm(step[k - 1]) + 1e-3
     assert np.all(path[:, 2] >= 0.0)
     np.testing.assert_allclose(path[-1], [x, y, 0.0], atol=1e-12)
+
+
+@pytest.mark.parametrize(("order", "low_ms"), [(3, 49), (2, 24)])
+def test_the_swing_heights_order(order: int, low_ms: int) -> None:
+    """The bump of order n peaks at the apex at mid-swing, leaves and reaches the floor with
+    zero vertical velocity (central differences), and is within 1 mm of the floor for the
+    stated time before touch-down (0.7 s swing)."""
+    swing = SwingTrajectory(0.0, 0.7, np.zeros(2), np.array([0.5, 0.0]), order=order)
+    t = np.linspace(0.0, 0.7, 7001)
+    z = np.array([swing.position(ti)[2] for ti in t])
+    assert z.max() == pytest.approx(APEX_M, rel=1e-6)
+    assert t[np.argmax(z)] == pytest.approx(0.35, abs=1e-4)
+    h = 1e-5
+    for end in (0.0, 0.7):
+        rate = (swing.position(min(end + h, 0.7))[2] - swing.position(max(end - h, 0.0))[2]) / h
+        assert abs(rate) < 1e-3
+    last_low = 0.7 - t[np.flatnonzero(z > 1e-3)[-1]]
+    assert 1000 * last_low == pytest.approx(low_ms, abs=1)
+
+
+def test_the_swing_order_is_the_stabilisers() -> None:
+    assert FullBodySettings(stabilizer="full").swing_bump_order == 2
+    assert FullBodySettings(stabilizer="dcm").swing_bump_order == 3
+    assert FullBodySettings(stabilizer="full", swing_order=3).swing_bump_order == 3
+    with pytest.raises(ValueError, match="swing_order"):
+        FullBodySettings(swing_order=4)
+    with pytest.raises(ValueError, match="order"):
+        SwingTrajectory(0.0, 0.7, np.zeros(2), np.zeros(2), order=1)

@@ -1,10 +1,18 @@
 """Swing-foot trajectories between two footsteps.
 
 Horizontally a quintic from the lift-off state to the touch-down position, with zero velocity
-and acceleration at touch-down; vertically a bump ``z = h 64 s^3 (1 - s)^3`` of the phase
-``s = (t - t_liftoff) / (t_touchdown - t_liftoff)``, with zero velocity and acceleration at
-both ends and its apex ``h`` at mid-swing. ``APEX_M = 5.5 cm``: the bump is above 2.3 cm for
-the middle half of the swing. When a re-plan moves the target mid-swing, the horizontal
+and acceleration at touch-down; vertically a bump ``z = h 4^n s^n (1 - s)^n`` of the phase
+``s = (t - t_liftoff) / (t_touchdown - t_liftoff)``, with its apex ``h`` at mid-swing. Its
+order ``n`` trades smoothness at the ends against clearance near them:
+
+- ``n = 3``: zero vertical velocity and acceleration at both ends; the sole is within 1 mm
+  of the floor for the last 7 % of the swing (49 ms of 0.7 s), so a tracking error of a
+  millimetre lands it early, while the leg still swings;
+- ``n = 2``: zero vertical velocity at both ends, a finite acceleration; within 1 mm for the
+  last 3.5 % (24 ms).
+
+``APEX_M = 5.5 cm``: with ``n = 3`` the bump is above 2.3 cm for the middle half of the
+swing. When a re-plan moves the target mid-swing, the horizontal
 quintic restarts from the foot's current position, velocity and acceleration (C2 hand-over);
 the vertical bump depends on time only, so it does not jump.
 """
@@ -43,11 +51,15 @@ class SwingTrajectory:
     start_m: np.ndarray
     target_m: np.ndarray
     apex_m: float = APEX_M
+    order: int = 3  # of the vertical bump, n
 
     def __post_init__(self) -> None:
         if not self.touchdown_s > self.liftoff_s:
             raise ValueError(f"swing: touch-down {self.touchdown_s} s not after lift-off "
                              f"{self.liftoff_s} s")
+        if self.order not in (2, 3):
+            raise ValueError(f"swing: order expected 2 or 3, received {self.order!r}")
+        self._bump = self.apex_m * 4.0**self.order
         self.start_m = np.asarray(self.start_m, float)
         self.target_m = np.asarray(self.target_m, float)
         self._t0 = self.liftoff_s
@@ -86,4 +98,4 @@ class SwingTrajectory:
             return np.array([*self.start_m, 0.0])
         p = self._tau(t_s) ** _POWERS @ self._coef
         s = (t_s - self.liftoff_s) / (self.touchdown_s - self.liftoff_s)
-        return np.array([p[0], p[1], self.apex_m * 64 * s**3 * (1 - s) ** 3])
+        return np.array([p[0], p[1], self._bump * (s * (1 - s)) ** self.order])

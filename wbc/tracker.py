@@ -58,9 +58,10 @@ class FootScheduler:
     """
 
     def __init__(self, left_m: np.ndarray, right_m: np.ndarray, stance_width_m: float,
-                 set_down_s: float = SET_DOWN_S) -> None:
+                 set_down_s: float = SET_DOWN_S, swing_order: int = 3) -> None:
         if set_down_s <= 0:
             raise ValueError(f"set_down_s: expected > 0 s, received {set_down_s!r}")
+        self.swing_order = swing_order
         self.contact = {LEFT: np.asarray(left_m, float)[:2].copy(),
                         RIGHT: np.asarray(right_m, float)[:2].copy()}
         self.stance_width_m = stance_width_m
@@ -102,7 +103,8 @@ class FootScheduler:
             key = (other, phase.liftoff_s)
             if self._swing_key != key:
                 self.swing = SwingTrajectory(phase.liftoff_s, touchdown,
-                                             self.contact[other] + off[other], target)
+                                             self.contact[other] + off[other], target,
+                                             order=self.swing_order)
                 self._swing_key = key
                 self._swing_yaw = yaw[other]
                 off[other][:] = 0.0
@@ -129,7 +131,8 @@ class WholeBodyTracker:
     """
 
     def __init__(self, robot: PinocchioRobot, profile: RobotProfile, q_walk: np.ndarray,
-                 settings: IkSettings | None = None, set_down_s: float = SET_DOWN_S) -> None:
+                 settings: IkSettings | None = None, set_down_s: float = SET_DOWN_S,
+                 swing_order: int = 3) -> None:
         self.robot = robot
         self.profile = profile
         self.ik = DifferentialIk(robot, q_walk, settings)
@@ -143,7 +146,7 @@ class WholeBodyTracker:
         pin.framesForwardKinematics(robot.model, data, self.q0)
         self.feet = FootScheduler(data.oMf[robot.left_sole].translation,
                                   data.oMf[robot.right_sole].translation,
-                                  profile.stance_width_m, set_down_s)
+                                  profile.stance_width_m, set_down_s, swing_order)
         self._hip_reach = self._leg_length(data)
         self.omega = profile.omega
         self._transitions: dict[float, tuple[np.ndarray, np.ndarray]] = {}

@@ -67,7 +67,8 @@ class PhysicsBody:
         self.sigma0_m = sigma0_m
         self.robot = load(desc)
         q_walk = walking_posture(self.robot, profile.com_height_m)
-        self.tracker = WholeBodyTracker(self.robot, profile, q_walk, s.ik, s.set_down_bound_s)
+        self.tracker = WholeBodyTracker(self.robot, profile, q_walk, s.ik, s.set_down_bound_s,
+                                        s.swing_bump_order)
         self.mj: MujocoRobot = build(desc, pedestrians=crowd.size, physics=s.physics)
         self.m = self.mj.model
         self.d = self.mj.data()

@@ -66,6 +66,10 @@ class FullBodySettings:
     #: (``crowdwalk.wbc.tracker``) [s]. None: 0.4 s with ``dcm`` and ``none``; with ``full``
     #: at the support's nominal end.
     set_down_s: float | None = None
+    #: Order n of the swing foot's height profile ``h 4^n s^n (1 - s)^n``
+    #: (``crowdwalk.wbc.swing``). None: 3 with ``dcm`` and ``none``; 2 with ``full``, whose
+    #: soles otherwise land early, while the leg still swings, and bounce.
+    swing_order: int | None = None
     #: Robot-pedestrian contacts are scanned at every physics step once someone is this close
     #: to the CoM (capsule radius 0.25 m + the arms' reach, with room) [m].
     contact_scan_m: float = 1.5
@@ -108,6 +112,10 @@ class FullBodySettings:
         return self._by_stabilizer(self.set_down_s, math.inf, SET_DOWN_S)
 
     @property
+    def swing_bump_order(self) -> int:
+        return self._by_stabilizer(self.swing_order, 2, 3)
+
+    @property
     def captures_on_real_sole(self) -> bool:
         return self._by_stabilizer(self.capture_on_real_sole, False, True)
 
@@ -119,6 +127,8 @@ class FullBodySettings:
         require(self.stabilizer in STABILIZERS, "stabilizer", f"one of {list(STABILIZERS)}",
                 self.stabilizer)
         require(self.plan_margin_m >= 0, "plan_margin_m", ">= 0 m", self.plan_margin_m)
+        require(self.swing_order in (None, 2, 3), "swing_order", "2 or 3 (or None)",
+                self.swing_order)
         require(self.fall_height_m > 0, "fall_height_m", "> 0 m", self.fall_height_m)
         require(self.settle_s >= 0, "settle_s", ">= 0 s", self.settle_s)
         require(self.frame_rate_hz > 0, "frame_rate_hz", "> 0 Hz", self.frame_rate_hz)

@@ -96,7 +96,8 @@ def test_the_estimate_follows_the_body_on_its_own_sensors():
 
 def test_the_full_stabiliser_realises_the_plan():
     """A crowd-free 10 s walk with the full stabiliser against the default one: the body's
-    ZMP follows the plan's CoP in single support (RMS under 3 cm along x, against 10 cm),
+    ZMP follows the plan's CoP in single support (RMS under 3 cm along x, against 10 cm, and
+    never 6 cm off),
     the feet stay flat and off their edges, swung feet land on the plan's footsteps (within
     1.5 cm and 2 degrees) and the CoM stays on its reference (median under 5 mm)."""
     config = EpisodeConfig(M=4, Z=0, seed=0, duration=10.0, profile="talos")
@@ -104,6 +105,8 @@ def test_the_full_stabiliser_realises_the_plan():
                  for m in ("full", "dcm"))
     assert not full.fell and not full.diverged
     assert full.zmp_tracking_rms_x_m < 0.03 < 0.08 < dcm.zmp_tracking_rms_x_m
+    assert max(full.zmp_tracking_max_x_m, full.zmp_tracking_max_y_m) < 0.06
+    assert 0.06 < dcm.zmp_tracking_max_x_m
     assert full.zmp_outside_ratio < 0.05 < 0.4 < dcm.zmp_outside_ratio
     assert full.stance_tilt_max < 0.02 < dcm.stance_tilt_max
     assert full.foot_slip_max < 0.01 < dcm.foot_slip_max

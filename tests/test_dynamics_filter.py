@@ -9,7 +9,11 @@ from hypothesis import strategies as st
 
 from crowdwalk.planner import Navigator, WalkingMpc
 from crowdwalk.planner.params import MpcSettings, profile
-from crowdwalk.wbc.dynamics_filter import DynamicsFilterSettings, cancelling_shift
+from crowdwalk.wbc.dynamics_filter import (
+    DynamicsFilter,
+    DynamicsFilterSettings,
+    cancelling_shift,
+)
 
 OMEGA = 3.36
 
@@ -64,3 +68,42 @@ def test_preview_is_the_plan_the_navigator_will_execute():
         assert phase == nav.support_phase()
         x = x @ a_t + np.outer(nav.control(x), b)
         nav.advance()
+
+
+def _curve(rng, times):
+    a, w = rng.uniform(-0.01, 0.01, (2, 2)), rng.uniform(1, 6, (2, 1))
+    shift = (a[0][:, None] * np.sin(w * times) + a[1][:, None]).T
+    rate = (a[0][:, None] * w * np.cos(w * times)).T
+    return shift, rate
+
+
+@settings(max_examples=30, deadline=None, derandomize=True)
+@given(t_u=st.floats(0.2, 1.5), seed=st.integers(0, 10**6))
+def test_an_update_hands_over_continuously(t_u, seed):
+    """A filter's correction state alone (no robot), two updates of random smooth curves,
+    the second at ``t_u``: across it the correction and its rate are continuous; through the
+    hand-over the rate is the correction's derivative (central differences); after
+    ``handover_s`` the correction is the second update's alone."""
+    rng = np.random.default_rng(seed)
+    f = object.__new__(DynamicsFilter)
+    f._blend_s = DynamicsFilterSettings().handover_s
+    f._blend_t, f._blend_d, f._blend_v = -np.inf, np.zeros(2), np.zeros(2)
+    times = np.linspace(0.0, 2.0, 81)
+    f._times = np.empty(0)
+    f._install(0.0, times, *_curve(rng, times))
+    old_dc, old_rate = f.correction(t_u)
+    f._install(t_u, times, *_curve(rng, times))
+    assert np.abs(f._blend_d).max() > 1e-4  # the two updates differ at t_u
+    new_dc, new_rate = f.correction(t_u)
+    np.testing.assert_allclose(new_dc, old_dc, atol=1e-12)
+    np.testing.assert_allclose(new_rate, old_rate, atol=1e-12)
+    h = 1e-6
+    for t in t_u + np.linspace(0.01, 0.19, 7):
+        numeric = (f.correction(t + h)[0] - f.correction(t - h)[0]) / (2 * h)
+        # The grids are piecewise linear: their own part of the rate is the interpolated
+        # nodes', not their slope, so only the hand-over's part is compared.
+        grid = (f._latest(t + h)[0] - f._latest(t - h)[0]) / (2 * h)
+        np.testing.assert_allclose(numeric - grid, f.correction(t)[1] - f._latest(t)[1],
+                                   atol=1e-6)
+    t_end = t_u + f._blend_s + 1e-9
+    np.testing.assert_allclose(f.correction(t_end)[0], f._latest(t_end)[0], atol=1e-12)

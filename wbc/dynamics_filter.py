@@ -36,6 +36,7 @@ tail beyond the horizon is dropped; over 0.8 s instead of 1 s the crowd-free wal
 from __future__ import annotations
 
 import copy
+import math
 import time
 from collections import deque
 from dataclasses import dataclass, replace
@@ -60,6 +61,13 @@ class DynamicsFilterSettings:
     tick_s: float = 0.025
     #: Bound on the correction, per axis [m].
     max_shift_m: float = 0.06
+    #: Each update hands the correction over from the one before it over this time, with
+    #: the CoM reference and its velocity continuous [s]. Updates change the correction by
+    #: millimetres at once: a step, or a kink, of the CoM reference puts the measured ZMP
+    #: on a sole edge for a tick. The hand-over's rate is up to 1.9 times that change over
+    #: this time, and it enters the DCM reference: over one sample (0.1 s) it makes the
+    #: open-loop ``dcm`` body with this filter fall on the crowd-free walk.
+    handover_s: float = 0.2
 
     def __post_init__(self) -> None:
         require(0 < self.tick_s <= 0.05, "dynamics filter tick_s", "in (0, 0.05] s",
@@ -68,6 +76,7 @@ class DynamicsFilterSettings:
                 ">= 4 ticks", self.horizon_s)
         require(self.max_shift_m > 0, "dynamics filter max_shift_m", "> 0 m",
                 self.max_shift_m)
+        require(self.handover_s > 0, "dynamics filter handover_s", "> 0 s", self.handover_s)
 
 
 def cancelling_shift(times_s: np.ndarray, error_times_s: np.ndarray, error_m: np.ndarray,
@@ -115,10 +124,45 @@ class DynamicsFilter:
         self.q = tracker.q0.copy()
         self.wall_s = 0.0
         self.failed_rollouts = 0
+        self._blend_s = s.handover_s
+        self._blend_t = -math.inf
+        self._blend_d = np.zeros(2)
+        self._blend_v = np.zeros(2)
 
     # -- the correction at any time --------------------------------------------------------
     def correction(self, t_s: float) -> tuple[np.ndarray, np.ndarray]:
-        """``dc (2,)`` [m] and ``dc' (2,)`` [m/s] at ``t_s``, interpolated on the grid."""
+        """``dc (2,)`` [m] and ``dc' (2,)`` [m/s] at ``t_s``: the last update's, interpolated
+        on its grid, plus its hand-over from the correction before it.
+
+        An update at ``t_u`` changes the correction there by ``d`` and its rate by ``v``. The
+        hand-over adds ``d H0(x) + v T H1(x)``, with ``x = (t - t_u) / T`` over
+        ``T`` (``handover_s``), ``H0 = 1 - 10 x^3 + 15 x^4 - 6 x^5`` and ``H1 = x (1 - x)^3``,
+        so that the CoM reference and its velocity stay continuous across updates.
+        """
+        dc, rate = self._latest(t_s)
+        T = self._blend_s
+        x = (t_s - self._blend_t) / T
+        if 0.0 <= x < 1.0:
+            h0 = 1 - x**3 * (10 - 15 * x + 6 * x * x)
+            dh0 = -30 * x * x * (1 - x) ** 2
+            h1 = x * (1 - x) ** 3
+            dh1 = (1 - x) ** 2 * (1 - 4 * x)
+            dc = dc + self._blend_d * h0 + self._blend_v * (T * h1)
+            rate = rate + self._blend_d * (dh0 / T) + self._blend_v * dh1
+        return dc, rate
+
+    def _install(self, t_s: float, times: np.ndarray, shift: np.ndarray,
+                 rate: np.ndarray) -> None:
+        """Make the correction ``shift (n, 2)`` [m], ``rate (n, 2)`` [m/s] on ``times (n,)``
+        the latest, handed over from the current one at ``t_s``."""
+        dc_before, rate_before = self.correction(t_s)
+        self._times, self._shift, self._rate = times, shift, rate
+        dc_after, rate_after = self._latest(t_s)
+        self._blend_t = t_s
+        self._blend_d, self._blend_v = dc_before - dc_after, rate_before - rate_after
+
+    def _latest(self, t_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """The last update's correction and rate at ``t_s``, interpolated on its grid."""
         times = self._times
         if times.size == 0:
             return np.zeros(2), np.zeros(2)
@@ -162,7 +206,7 @@ class DynamicsFilter:
         all_e = np.vstack([*(e for _, e in past), residual]) if past else residual
         shift, rate = cancelling_shift(times, all_t, all_e, self.omega, self.settings.tick_s)
         bound = self.settings.max_shift_m
-        self._times, self._shift, self._rate = times, np.clip(shift, -bound, bound), rate
+        self._install(t_s, times, np.clip(shift, -bound, bound), rate)
         for k in range(min(self.per_sample, inner.size)):
             self._past.append((float(inner[k]), residual[k].copy()))
         self.wall_s += time.perf_counter() - w0

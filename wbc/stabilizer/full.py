@@ -43,7 +43,7 @@ class StabilizerGains:
     dcm_time_constant_s: float = 0.25
     #: The DCM shift of the CoM target (as in ``dcm``, at a lower gain: the estimated DCM is
     #: noisier than MuJoCo's, and the desired ZMP carries the rest of the feedback).
-    dcm: DcmFeedback = field(default_factory=lambda: DcmFeedback(gain=0.3))
+    dcm: DcmFeedback = field(default_factory=lambda: DcmFeedback(gain=0.2))
     #: Desired CoPs stay this fraction of the sole's half sizes inside its edges [-].
     cop_margin: float = 0.15
     #: Ankle rate per N m of sole torque error [rad/(s N m)].

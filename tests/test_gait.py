@@ -54,6 +54,6 @@ def test_once_per_step_replans_at_double_support_after_a_rest(monkeypatch, seed)
     _Recording.log = []
     run_episode(EpisodeConfig(M=8, Z=16, seed=seed))
     restarts = [r for r in _Recording.log if r[2]]
-    assert restarts, "the episode no longer rests and walks on: pick another seed"
+    assert restarts, "the episode does not rest and walk on: pick another seed"
     assert len(_Recording.log) >= 10
     assert all(left == STEP for _, left, _ in _Recording.log)

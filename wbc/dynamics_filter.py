@@ -137,7 +137,11 @@ class DynamicsFilter:
         An update at ``t_u`` changes the correction there by ``d`` and its rate by ``v``. The
         hand-over adds ``d H0(x) + v T H1(x)``, with ``x = (t - t_u) / T`` over
         ``T`` (``handover_s``), ``H0 = 1 - 10 x^3 + 15 x^4 - 6 x^5`` and ``H1 = x (1 - x)^3``,
-        so that the CoM reference and its velocity stay continuous across updates.
+        so that the CoM reference and its velocity stay continuous across updates. The bound
+        ``max_shift_m`` holds for each update's correction; during a hand-over the sum may
+        pass it by the hand-over's terms. The shadow body follows the
+        last update's correction without the hand-over (its error depends little on the
+        correction).
         """
         dc, rate = self._latest(t_s)
         T = self._blend_s

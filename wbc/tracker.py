@@ -54,13 +54,17 @@ class FootScheduler:
     A sole on the floor may be re-anchored where it is measured to be (``shift``): its
     target is then the plan's footstep plus an offset ``(2,)`` [m] and a yaw [rad], both
     kept while it stays down. A swing starts from there and ends on the plan's next
-    footstep, parallel to the walking direction (its yaw goes to zero over the swing).
+    footstep, parallel to the walking direction (its yaw goes to zero over the swing), its
+    height a bump of order ``swing_order`` (``crowdwalk.wbc.swing``). A plan that ends on
+    one support sets the free foot down ``set_down_s`` [s] after lift-off at the latest.
     """
 
     def __init__(self, left_m: np.ndarray, right_m: np.ndarray, stance_width_m: float,
                  set_down_s: float = SET_DOWN_S, swing_order: int = 3) -> None:
         if set_down_s <= 0:
             raise ValueError(f"set_down_s: expected > 0 s, received {set_down_s!r}")
+        if swing_order not in (2, 3):
+            raise ValueError(f"swing_order: expected 2 or 3, received {swing_order!r}")
         self.swing_order = swing_order
         self.contact = {LEFT: np.asarray(left_m, float)[:2].copy(),
                         RIGHT: np.asarray(right_m, float)[:2].copy()}
@@ -127,7 +131,8 @@ class WholeBodyTracker:
     """The IK tracking a reduced-model plan on the humanoid (kinematic or physics mode).
 
     ``q0`` is the walking posture placed so that the soles' midpoint is the reduced model's
-    origin and the CoM stands above it at the profile's height.
+    origin and the CoM stands above it at the profile's height. ``set_down_s`` and
+    ``swing_order`` go to its ``FootScheduler``.
     """
 
     def __init__(self, robot: PinocchioRobot, profile: RobotProfile, q_walk: np.ndarray,

@@ -66,7 +66,7 @@ class FullBodySettings:
     #: (``crowdwalk.wbc.tracker``) [s]. None: 0.4 s with ``dcm`` and ``none``; with ``full``
     #: at the support's nominal end.
     set_down_s: float | None = None
-    #: Order n of the swing foot's height profile ``h 4^n s^n (1 - s)^n``
+    #: Order n [-] of the swing foot's height profile ``h 4^n s^n (1 - s)^n``
     #: (``crowdwalk.wbc.swing``). None: 3 with ``dcm`` and ``none``; 2 with ``full``, whose
     #: soles otherwise land early, while the leg still swings, and bounce.
     swing_order: int | None = None
@@ -113,6 +113,7 @@ class FullBodySettings:
 
     @property
     def swing_bump_order(self) -> int:
+        """The swing height's order n in use (``swing_order``, or the stabiliser's)."""
         return self._by_stabilizer(self.swing_order, 2, 3)
 
     @property

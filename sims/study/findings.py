@@ -1,5 +1,5 @@
 """The paper's findings against this study's: each claim, the paper's figure, this study's
-figure with a 95 % bootstrap interval, and whether they agree (docs/method.md, section 10).
+figure with a 95 % bootstrap interval, and whether they agree (docs/method.md, section 9).
 
 The study is paired: every planning period M, crowd size Z and uncertainty pair sees the same
 crowds (seeds). The bootstrap therefore resamples *crowds*: one resample draws S seeds with
@@ -11,11 +11,14 @@ rates ``(w @ C) / (w @ E)``; each claim is a function of those rates.
 "Worse by" is the paper's measure for two collision counts a > b of the same episodes:
 ``(a - b) / a``. Claims with a figure agree when the figure lies inside the interval; claims of
 a direction agree when the whole interval lies on the claimed side (above 0), contradict when
-it lies on the other, and are inconclusive otherwise.
+it lies on the other, and are inconclusive otherwise. A claim whose statistic is undefined
+(a zero denominator: no collisions in the cells compared) in more than 5 % of the resamples
+is undefined; otherwise the interval is over the resamples where it is defined.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -36,6 +39,7 @@ class Rates:
         self.ms, self.zs, self.uncs = ms, zs, uncs
 
     def has(self, M=None, Z=None, unc=None) -> bool:
+        """Whether the study has every named cell."""
         return (all(m in self.ms for m in M or []) and all(z in self.zs for z in Z or [])
                 and all(u in self.uncs for u in unc or []))
 
@@ -52,7 +56,8 @@ class Rates:
 
 
 def worse_by(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The paper's "a is worse than b by": ``(a - b) / a`` [-]."""
+    """The paper's "a is worse than b by": ``(a - b) / a`` [-], element-wise over the
+    resamples ``(B,)`` of the two collision rates (or counts of the same episodes)."""
     with np.errstate(divide="ignore", invalid="ignore"):
         return (a - b) / a
 
@@ -70,6 +75,9 @@ class Claim:
 
 @dataclass(frozen=True)
 class Finding:
+    """A claim tested: this study's ``estimate`` and its interval ``[low, high]``, as
+    fractions [-] (0.45 is 45 %), and the verdict."""
+
     claim: str
     paper: str
     estimate: float
@@ -78,8 +86,9 @@ class Finding:
     verdict: str  # agrees, differs (here higher / lower), contradicts, inconclusive
 
     def figure(self) -> str:
-        """This study's figure and its interval, in per cent."""
-        if not np.isfinite(self.estimate):
+        """This study's figure and its interval, in per cent ("-" where undefined)."""
+        if not (np.isfinite(self.estimate) and np.isfinite(self.low)
+                and np.isfinite(self.high)):
             return "-"
         return f"{100 * self.estimate:.0f} % [{100 * self.low:.0f}, {100 * self.high:.0f}]"
 
@@ -89,7 +98,8 @@ def _no_unc(uncs: list) -> list:
 
 
 def claims(uncs: list[tuple[float, float]]) -> list[Claim]:
-    """The paper's claims, given the study's uncertainty pairs ``uncs``."""
+    """The paper's claims, given the study's uncertainty pairs ``uncs`` (position [m],
+    velocity [m/s]). Each claim's statistic maps ``Rates`` of B resamples to ``(B,)``."""
     zero = _no_unc(uncs)
     some = [u for u in uncs if u != (0.0, 0.0)]
     pos_only = [u for u in uncs if u[0] > 0 and u[1] == 0]
@@ -132,7 +142,8 @@ def claims(uncs: list[tuple[float, float]]) -> list[Claim]:
 def rates_of(rows: list[dict], rng: np.random.Generator | None,
              resamples: int = BOOTSTRAP_RESAMPLES) -> Rates:
     """The observed rates (``rng`` None) or ``resamples`` bootstrap resamples over the
-    crowds, drawn from ``rng``."""
+    crowds, drawn from ``rng``. ``rows``: the study's episodes, each with ``M``, ``Z``,
+    ``seed``, ``pos_unc`` [m], ``vel_unc`` [m/s] and ``collided``."""
     ms = sorted({r["M"] for r in rows})
     zs = sorted({r["Z"] for r in rows})
     uncs = sorted({(float(r["pos_unc"]), float(r["vel_unc"])) for r in rows})
@@ -182,9 +193,9 @@ def findings(rows: list[dict], seed: int = 0,
             continue
         estimate = float(claim.statistic(observed)[0])
         values = claim.statistic(boot)
-        values = values[np.isfinite(values)]
-        low, high = ((float(np.quantile(values, 0.025)), float(np.quantile(values, 0.975)))
-                     if len(values) else (float("nan"), float("nan")))
+        defined = values[np.isfinite(values)]
+        low, high = ((float(np.quantile(defined, 0.025)), float(np.quantile(defined, 0.975)))
+                     if len(defined) >= 0.95 * len(values) else (math.nan, math.nan))
         out.append(Finding(claim.text, claim.paper, estimate, low, high,
                            _verdict(claim, low, high)))
     return out

@@ -25,7 +25,6 @@ from pathlib import Path
 
 from crowdwalk import planner
 from crowdwalk.sims.scenario.config import EpisodeConfig
-from crowdwalk.sims.scenario.crowd import CrowdSettings
 from crowdwalk.sims.scenario.perception import PERCEPTION_MODELS
 from crowdwalk.sims.study.executors import local_executor
 from crowdwalk.sims.study.findings import findings
@@ -41,12 +40,16 @@ PHASES = {4: range(4), 8: range(8)}
 
 @dataclass(frozen=True)
 class Variant:
+    """One variant of a study: its label and its episodes."""
+
     label: str
     configs: list[EpisodeConfig]
 
 
 @dataclass(frozen=True)
 class Study:
+    """A study: its title, what its variants change, and how to make them."""
+
     title: str
     varies: str  # what the variants change, in a sentence
     variants: Callable[[int], list[Variant]]  # from the number of crowds
@@ -72,8 +75,8 @@ def _perception(crowds: int) -> list[Variant]:
 
 
 def _crowd_speed(crowds: int) -> list[Variant]:
-    return [Variant(f"{v:g} m/s", [dataclasses.replace(c, crowd=CrowdSettings(speed_x_mps=-v))
-                                   for c in _paper(crowds, Z=[16])])
+    return [Variant(f"{v:g} m/s", [dataclasses.replace(
+        c, crowd=dataclasses.replace(c.crowd, speed_x_mps=-v)) for c in _paper(crowds, Z=[16])])
             for v in CROWD_SPEEDS_MPS]
 
 
@@ -127,7 +130,8 @@ def _summary_line(label: str, rows: list[dict]) -> str:
 
 
 def report(name: str, by_variant: dict[str, list[dict]], crowds: int) -> str:
-    """The Markdown of study ``name`` from each variant's rows."""
+    """The Markdown of study ``name`` from ``by_variant``: each variant's label and its
+    episodes' summary rows (as the store keeps them)."""
     study = STUDIES[name]
     ms = sorted({r["M"] for rows in by_variant.values() for r in rows})
     lines = [f"# Sensitivity: {study.title}", "",
@@ -137,8 +141,9 @@ def report(name: str, by_variant: dict[str, list[dict]], crowds: int) -> str:
              f"{crowds} crowds (seeds 0 to {crowds - 1}), with persistent perception errors "
              "unless the variant says otherwise.", "",
              "### Collisions, re-plans and navigation", "",
-             "Collisions with their 95 % Wilson interval, and per planning period "
-             f"(M = {' / '.join(map(str, ms))}); moving: collisions while the robot was not "
+             "Collisions with their 95 % Wilson interval, and per planning period of the "
+             f"variant, by increasing M (of {', '.join(map(str, ms))}); moving: collisions "
+             "while the robot was not "
              "at rest; infeasible re-plans per episode; progress: mean velocity along the "
              "reference over the reference speed; behind start: episodes that ended behind "
              "the start; crowd passed: every person behind the robot at the end; stopped: "

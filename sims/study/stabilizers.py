@@ -29,7 +29,8 @@ from crowdwalk.sims.study.validate import disagreement
 CELLS = ((1, 8, 0.0, 0.0), (4, 16, 0.0, 0.0), (8, 16, 0.15, 0.05), (4, 32, 0.3, 0.1),
          (1, 16, 0.15, 0.0))
 SEEDS = range(1000, 1040)
-#: Twice the largest CoM tracking error of ``full`` crowd-free (8.7 mm over 20 s) [m].
+#: More than twice the largest CoM tracking error of ``full`` crowd-free (7.7 mm over 20 s)
+#: [m].
 PLAN_MARGIN_M = 0.02
 
 

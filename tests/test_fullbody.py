@@ -163,13 +163,15 @@ def test_where_the_reduced_model_stops_the_humanoid_stands_until_the_contact(
 
 
 def test_without_the_capture_shift_the_body_rolls_over_the_real_soles_edge() -> None:
-    """Seed 7 (M 4, Z 16) with ``capture_on_real_sole`` off: the plan's capture point lies
-    past the outer edge of the real stance sole, the other foot never reaches the floor, and
-    the pedestrian finds the body on one sole."""
-    config = EpisodeConfig(M=4, Z=16, seed=7, profile="talos")
-    settings = FullBodySettings(capture_on_real_sole=False)
-    s = run_episode(config, body=full_body(config, settings=settings)).summary.to_dict()
-    assert s["plan_at_rest_at_contact"] and s["standing_at_contact"] is False
+    """Seed 10 (M 4, Z 16), a stop on one support: with ``capture_on_real_sole`` off the
+    plan's capture point is not inside the real stance sole, and the pedestrian finds the
+    body on one sole; with the shift (the default for ``dcm``) on both."""
+    config = EpisodeConfig(M=4, Z=16, seed=10, profile="talos")
+    off, on = (run_episode(config, body=full_body(
+        config, settings=FullBodySettings(capture_on_real_sole=shift))).summary.to_dict()
+        for shift in (False, True))
+    assert off["plan_at_rest_at_contact"] and off["standing_at_contact"] is False
+    assert on["plan_at_rest_at_contact"] and on["standing_at_contact"] is True
 
 
 def test_after_an_untouched_stop_the_body_walks_the_plan_on() -> None:

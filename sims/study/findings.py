@@ -93,14 +93,10 @@ class Finding:
         return f"{100 * self.estimate:.0f} % [{100 * self.low:.0f}, {100 * self.high:.0f}]"
 
 
-def _no_unc(uncs: list) -> list:
-    return [u for u in uncs if u == (0.0, 0.0)]
-
-
 def claims(uncs: list[tuple[float, float]]) -> list[Claim]:
     """The paper's claims, given the study's uncertainty pairs ``uncs`` (position [m],
     velocity [m/s]). Each claim's statistic maps ``Rates`` of B resamples to ``(B,)``."""
-    zero = _no_unc(uncs)
+    zero = [u for u in uncs if u == (0.0, 0.0)]
     some = [u for u in uncs if u != (0.0, 0.0)]
     pos_only = [u for u in uncs if u[0] > 0 and u[1] == 0]
     vel_only = [u for u in uncs if u[0] == 0 and u[1] > 0]

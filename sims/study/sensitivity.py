@@ -29,7 +29,7 @@ from crowdwalk.sims.scenario.perception import PERCEPTION_MODELS
 from crowdwalk.sims.study.executors import local_executor
 from crowdwalk.sims.study.findings import findings
 from crowdwalk.sims.study.grid import grid_from_preset
-from crowdwalk.sims.study.stats import wilson
+from crowdwalk.sims.study.report import Cell, table_a
 from crowdwalk.sims.study.store import Store, episode_id
 from crowdwalk.sims.study.sweep import STUDY_COLUMNS, run_sweep
 
@@ -114,15 +114,15 @@ def _share(rows: list[dict], test: Callable[[dict], bool]) -> str:
 
 
 def _summary_line(label: str, rows: list[dict]) -> str:
-    n = len(rows)
-    k = sum(bool(r["collided"]) for r in rows)
-    moving = sum(bool(r["collided"]) and not r["at_rest_at_collision"] for r in rows)
-    lo, hi = wilson(k, n)
-    per_m = " / ".join(
-        str(sum(bool(r["collided"]) for r in rows if r["M"] == m))
-        for m in sorted({r["M"] for r in rows}))
-    return (f"| {label} | {n} | {k} ({100 * k / n:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}]) | "
-            f"{per_m} | {moving} | {_mean(rows, 'infeasible_replans'):.2f} | "
+    cells = table_a(rows)  # (M, Z) -> Cell
+    total = Cell(*(sum(getattr(c, f) for c in cells.values())
+                   for f in ("collisions", "episodes", "moving")))
+    lo, hi = total.interval
+    per_m = " / ".join(str(sum(c.collisions for (mc, _), c in cells.items() if mc == m))
+                       for m in sorted({m for m, _ in cells}))
+    return (f"| {label} | {total.episodes} | {total.collisions} ({100 * total.rate:.1f} % "
+            f"[{100 * lo:.1f}, {100 * hi:.1f}]) | "
+            f"{per_m} | {total.moving} | {_mean(rows, 'infeasible_replans'):.2f} | "
             f"{_mean(rows, 'progress_ratio'):.2f} | "
             f"{_share(rows, lambda r: r['distance_travelled'] < 0)} | "
             f"{_share(rows, lambda r: bool(r['crowd_passed']))} | "
@@ -175,15 +175,15 @@ def run(name: str, db: str | Path, out: str | Path | None, crowds: int = 100,
     """Run every variant of study ``name`` not yet done in ``db``; its report (also written
     to ``out/NAME.md`` with ``out``)."""
     variants = STUDIES[name].variants(crowds)
-    configs = list({episode_id(c.to_json()): c for v in variants for c in v.configs}.values())
+    ids = {v.label: [episode_id(c.to_json()) for c in v.configs] for v in variants}
+    unique = {i: c for v in variants for i, c in zip(ids[v.label], v.configs, strict=True)}
     Path(db).parent.mkdir(parents=True, exist_ok=True)
-    counts = run_sweep(configs, db, lambda: local_executor(workers), quiet=quiet)
+    counts = run_sweep(list(unique.values()), db, lambda: local_executor(workers), quiet=quiet)
     if counts.failed:
         raise RuntimeError(f"{counts.failed} episodes failed; run again to retry them")
     with Store(db, STUDY_COLUMNS, readonly=True) as store:
         done = {r["episode_id"]: r for r in store.rows("done")}
-    by_variant = {v.label: [done[episode_id(c.to_json())] for c in v.configs]
-                  for v in variants}
+    by_variant = {label: [done[i] for i in variant_ids] for label, variant_ids in ids.items()}
     text = report(name, by_variant, crowds)
     if out is not None:
         Path(out).mkdir(parents=True, exist_ok=True)

@@ -8,17 +8,19 @@ What the builder does to the URDF, and why:
   (recordings take the visual meshes from Pinocchio's visual model instead).
 - A free joint at the root and a floor plane.
 - Collision geometry kept simple: every collision mesh becomes the capsule MuJoCo fits to it,
-  except the feet, whose meshes are replaced by one box per sole (``sole_size_m``, 1 cm
-  thick, its bottom face on the sole frame) with friction 1.
+  except the feet, whose geometry is replaced by one box per sole (``sole_size_m``, 1 cm
+  thick, its bottom face on the sole frame) with friction 1. A sole frame the URDF lacks
+  (``sole_in_foot_m``) becomes a massless body fixed to the foot link, as in Pinocchio.
 - Contacts: the robot collides with the floor and with pedestrians, never with itself;
   pedestrians touch only the robot (contype/conaffinity bits below).
 - Sensors (``SENSORS``): force/torque at each sole, an IMU on the base.
-- Position servos on every actuated joint: kp from the description's groups (3e4 on legs and
-  torso, 500 on arms, 100 on the head, 50 on the grippers), ``dampratio`` 1; joint damping
-  1, frictionloss 1, armature 0.1 (legs, torso) or 0.01; time step 1 ms, implicitfast
-  integrator. These hold the 90 kg Talos in its walking posture, which a leg kp of 1000
-  (MuJoCo Menagerie's Talos) does not; a leg kp of 3e4 walks with each of four DCM feedback
-  gains, 1e4 with only one of them.
+- Position servos on every actuated joint: kp from the description's groups, relative to the
+  robot's gravity torque scale (``ServoGroup``; on Talos 3e4 on legs and torso, 500 on arms,
+  100 on the head, 50 on the grippers), ``dampratio`` 1; joint damping 1, frictionloss 1,
+  armature 0.1 (load-bearing groups) or 0.01; time step 1 ms, implicitfast integrator.
+  These hold the 90 kg Talos in its walking posture, which a leg kp of 1000 (MuJoCo
+  Menagerie's Talos) does not; a leg kp of 3e4 walks with each of four DCM feedback gains,
+  1e4 with only one of them.
 """
 
 from __future__ import annotations
@@ -29,8 +31,10 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from crowdwalk.models.description import RobotDescription, share_dir, urdf_path
+from crowdwalk.models.description import RobotDescription, ServoGroup, share_dir, urdf_path
 from crowdwalk.models.pedestrians import add_pedestrians
+from crowdwalk.models.pinocchio_model import load
+from crowdwalk.models.scale import gravity_torque_nm, two_figures
 
 #: Contact bits: (contype, conaffinity). A pair touches when c1 & a2 or c2 & a1.
 FLOOR_BITS = (1, 2)
@@ -44,8 +48,8 @@ class PhysicsSettings:
     integrator: str = "implicitfast"
     joint_damping: float = 1.0
     joint_frictionloss: float = 1.0
-    armature_heavy: float = 0.1  # legs and torso [kg m^2]
-    armature_light: float = 0.01  # arms, head, grippers [kg m^2]
+    armature_heavy: float = 0.1  # load-bearing servo groups [kg m^2]
+    armature_light: float = 0.01  # the others [kg m^2]
     dampratio: float = 1.0
     sole_friction: float = 1.0
 
@@ -108,6 +112,11 @@ def build_spec(desc: RobotDescription, pedestrians: int = 0,
         if geom.type == mujoco.mjtGeom.mjGEOM_MESH:
             geom.type = mujoco.mjtGeom.mjGEOM_CAPSULE  # fitted to the mesh at compile time
         geom.contype, geom.conaffinity = ROBOT_BITS
+    if desc.sole_in_foot_m is not None:
+        x, y, z = desc.sole_in_foot_m
+        for sole, foot, sign in ((desc.left_sole, desc.foot_links[0], 1.0),
+                                 (desc.right_sole, desc.foot_links[1], -1.0)):
+            spec.body(foot).add_body(name=sole, pos=[x, sign * y, z])
     half_l, half_w = desc.sole_size_m[0] / 2, desc.sole_size_m[1] / 2
     for side, sole in (("left", desc.left_sole), ("right", desc.right_sole)):
         g = spec.body(sole).add_geom(name=f"{side}_sole", type=mujoco.mjtGeom.mjGEOM_BOX,
@@ -122,10 +131,10 @@ def build_spec(desc: RobotDescription, pedestrians: int = 0,
         group = _group(desc, joint.name)
         joint.damping = [ph.joint_damping, 0.0, 0.0]  # a 3-vector in MuJoCo 4: linear term first
         joint.frictionloss = ph.joint_frictionloss
-        joint.armature = ph.armature_heavy if group[0] in ("legs", "torso") else ph.armature_light
+        joint.armature = ph.armature_heavy if group.load_bearing else ph.armature_light
         act = spec.add_actuator(name=joint.name, target=joint.name,
                                 trntype=mujoco.mjtTrn.mjTRN_JOINT)
-        act.set_to_position(kp=group[2], dampratio=ph.dampratio)
+        act.set_to_position(kp=servo_gains(desc)[group.name], dampratio=ph.dampratio)
         act.ctrllimited = True
         act.ctrlrange = joint.range
     _add_sensors(spec, desc)
@@ -154,9 +163,16 @@ def _add_sensors(spec: mujoco.MjSpec, desc: RobotDescription) -> None:
                     objname="imu")
 
 
-def _group(desc: RobotDescription, joint: str) -> tuple[str, tuple[str, ...], float]:
-    for group in desc.actuator_groups:
-        if joint.startswith(group[1]):
+def servo_gains(desc: RobotDescription) -> dict[str, float]:
+    """kp of each servo group [N m/rad]: its stiffness times the robot's ``m g L``, to two
+    significant figures."""
+    scale = gravity_torque_nm(load(desc))
+    return {g.name: two_figures(g.stiffness_per_rad * scale) for g in desc.servo_groups}
+
+
+def _group(desc: RobotDescription, joint: str) -> ServoGroup:
+    for group in desc.servo_groups:
+        if joint.startswith(group.prefixes):
             return group
     raise ValueError(f"{desc.name}: joint {joint!r} is in no actuator group")
 

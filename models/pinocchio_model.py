@@ -1,4 +1,8 @@
-"""The humanoid in Pinocchio: free-flyer model, the SRDF's initial posture, frame ids."""
+"""The humanoid in Pinocchio: free-flyer model, its initial posture, frame ids.
+
+The initial posture is the SRDF's group state, or, for a robot without an SRDF, the
+description's joint angles. Sole frames the URDF lacks are added on the foot links.
+"""
 
 from __future__ import annotations
 
@@ -94,6 +98,28 @@ def srdf_posture(desc: RobotDescription, model: pin.Model) -> np.ndarray:
     return q
 
 
+def joints_posture(desc: RobotDescription, model: pin.Model) -> np.ndarray:
+    """The description's ``initial_joints`` over the zero configuration, ``(nq,)``."""
+    q = pin.neutral(model)
+    for name, angle in desc.initial_joints:
+        if not model.existJointName(name):
+            raise ValueError(f"{desc.name}: initial joint {name!r} not in the URDF")
+        q[model.joints[model.getJointId(name)].idx_q] = angle
+    return q
+
+
+def add_sole_frames(desc: RobotDescription, model: pin.Model) -> None:
+    """Frames ``desc.left_sole`` and ``desc.right_sole`` at ``desc.sole_in_foot_m`` in the
+    foot links (mirrored in y for the right foot), when the URDF has none."""
+    x, y, z = desc.sole_in_foot_m
+    for name, link, side in ((desc.left_sole, desc.foot_links[0], 1.0),
+                             (desc.right_sole, desc.foot_links[1], -1.0)):
+        parent = model.frames[model.getFrameId(link)]
+        foot_from_sole = pin.SE3(np.eye(3), np.array([x, side * y, z]))
+        model.addFrame(pin.Frame(name, parent.parentJoint, model.getFrameId(link),
+                                 parent.placement * foot_from_sole, pin.FrameType.OP_FRAME))
+
+
 def _on_floor(model: pin.Model, q: np.ndarray, left: int, right: int) -> np.ndarray:
     """Shift the base vertically so that the lower sole touches z = 0."""
     data = model.createData()
@@ -106,10 +132,13 @@ def _on_floor(model: pin.Model, q: np.ndarray, left: int, right: int) -> np.ndar
 @functools.cache
 def load(desc: RobotDescription) -> PinocchioRobot:
     model = pin.buildModelFromUrdf(str(urdf_path(desc)), pin.JointModelFreeFlyer())
+    if desc.sole_in_foot_m is not None:
+        add_sole_frames(desc, model)
     ids = {k: model.getFrameId(getattr(desc, k))
            for k in ("left_sole", "right_sole", "left_hand", "right_hand", "torso")}
     for key, fid in ids.items():
         if fid >= model.nframes:
             raise ValueError(f"{desc.name}: frame {getattr(desc, key)!r} not in the URDF")
-    q0 = _on_floor(model, srdf_posture(desc, model), ids["left_sole"], ids["right_sole"])
+    q = srdf_posture(desc, model) if desc.srdf is not None else joints_posture(desc, model)
+    q0 = _on_floor(model, q, ids["left_sole"], ids["right_sole"])
     return PinocchioRobot(desc, model, q0, **ids)

@@ -1,10 +1,13 @@
-"""The planner profile of a humanoid, derived from its model (the "talos" profile).
+"""The planner profile of a humanoid, derived from its model (the "talos" and "g1" profiles).
 
-- CoM height ``h``: the description's walking height (0.87 m for Talos: knees at ~0.91 rad,
-  bent without a deep crouch, as the 0.40 m steps of the study need), realised by
-  ``crowdwalk.models.posture.walking_posture``.
-- Foot rectangle for the CoP: the sole boxes less a margin of ``SOLE_MARGIN_M`` = 4 cm along
-  x and 3 cm along y on each side (0.13 x 0.07 m), so that the stabiliser keeps some
+- CoM height ``h``: the description's walking height, realised by
+  ``crowdwalk.models.posture.walking_posture``: the knees bent about 0.9 rad, without a deep
+  crouch, as the 0.40 m steps of the study need (Talos 0.87 m, knees at 0.91 rad; G1
+  0.64 m, knees at 0.94 rad).
+- Foot rectangle for the CoP: the sole boxes less a margin of ``SOLE_MARGIN`` = 19 % of the
+  sole's length along x and 23 % of its width along y on each side, to the millimetre (on
+  Talos's 0.21 x 0.13 m soles 4 cm and 3 cm, a 0.13 x 0.07 m rectangle; on G1's
+  0.17 x 0.06 m, 0.105 x 0.032 m), so that the stabiliser keeps some
   authority when the plan's CoP sits on the rectangle's edge: the body's ZMP departs from
   the LIPM's CoP by the swing leg's angular momentum, which the pendulum ignores (in every
   single support of the straight walk the measured ZMP runs from the toe edge of the stance
@@ -12,9 +15,11 @@
   most, crowd-free). Narrower margins let more of the body's stops fall, at the end of
   stops planned with the CoP held on an edge; wider ones cost the planner its evasion
   (fewer crowds crossed without a collision). The comparison of 2/1, 3/2, 4/3 and 5/4 cm
-  margins that backs 4 cm / 3 cm is in docs/results/validation.md.
-- Terminal CoP box ``TERMINAL_COP_HALF_M``: +-2 cm about the last support's centre, where
-  every plan ends captured (a real body cannot stand on the very edge of its sole).
+  margins that backs 4 cm / 3 cm on Talos is in docs/results/validation.md. Relative
+  margins keep the same share of each sole for the stabiliser on any robot.
+- Terminal CoP box ``TERMINAL_COP_HALF_M``: +-2 cm about the last support's centre, within
+  the foot rectangle, where every plan ends captured (a real body cannot stand on the very
+  edge of its sole).
 - Leg stride (CoM reach, constraint (6)): along x, the horizontal hip-to-ankle distance that
   keeps the leg at 97 % of its length at the walking hip height,
   ``sqrt((0.97 L)^2 - (z_hip - z_ankle)^2)``; along y, the hip's lateral offset plus half of it.
@@ -33,12 +38,12 @@ import functools
 import numpy as np
 import pinocchio as pin
 
-from crowdwalk.models.description import TALOS, RobotDescription
+from crowdwalk.models.description import G1, TALOS, RobotDescription
 from crowdwalk.models.pinocchio_model import load
 from crowdwalk.models.posture import walking_posture
 from crowdwalk.planner.params import RobotProfile, StepRegion
 
-SOLE_MARGIN_M = (0.04, 0.03)
+SOLE_MARGIN = (0.19, 0.23)
 TERMINAL_COP_HALF_M = (0.02, 0.02)
 STRETCH = 0.97
 
@@ -60,8 +65,8 @@ def derived_profile(desc: RobotDescription = TALOS) -> RobotProfile:
     left = data.oMf[robot.left_sole].translation
     right = data.oMf[robot.right_sole].translation
     stance = float(abs(left[1] - right[1]))
-    foot_l = desc.sole_size_m[0] - 2 * SOLE_MARGIN_M[0]
-    foot_w = desc.sole_size_m[1] - 2 * SOLE_MARGIN_M[1]
+    foot_l, foot_w = (round(size * (1 - 2 * margin), 3)
+                      for size, margin in zip(desc.sole_size_m, SOLE_MARGIN))
     gap = stance - desc.sole_size_m[1]
     region = StepRegion(forward_m=round(2 * stride_x, 3), backward_m=round(stride_x, 3),
                         min_gap_m=round(gap + (desc.sole_size_m[1] - foot_w), 3),
@@ -69,10 +74,17 @@ def derived_profile(desc: RobotDescription = TALOS) -> RobotProfile:
     return RobotProfile(name=desc.name, com_height_m=desc.walking_com_height_m,
                         foot_length_m=round(foot_l, 3), foot_width_m=round(foot_w, 3),
                         leg_stride_m=(round(stride_x, 3), round(stride_y, 3)),
-                        step_region=region, terminal_cop_half_m=TERMINAL_COP_HALF_M)
+                        step_region=region,
+                        terminal_cop_half_m=(min(TERMINAL_COP_HALF_M[0], foot_l / 2),
+                                             min(TERMINAL_COP_HALF_M[1], foot_w / 2)))
 
 
 def talos_profile() -> RobotProfile:
     """The "talos" profile (declared to the planner in pyproject.toml's entry points)."""
     return derived_profile(TALOS)
 
+
+
+def g1_profile() -> RobotProfile:
+    """The "g1" profile (declared to the planner in pyproject.toml's entry points)."""
+    return derived_profile(G1)

@@ -114,12 +114,12 @@ def test_no_module_past_400_lines() -> None:
 
 
 def test_a_robot_profile_is_found_by_name_without_importing_the_models_first() -> None:
-    """The planner imports no robot model; "talos" is declared as an entry point and loaded
-    from ``crowdwalk.models.profile`` when asked for."""
+    """The planner imports no robot model; "talos" and "g1" are declared as entry points and
+    loaded from ``crowdwalk.models.profile`` when asked for."""
     code = ("import sys; from crowdwalk.planner import profile, profile_names; "
             "assert not any(m.startswith('crowdwalk.models') for m in sys.modules); "
-            "assert profile_names() == ['paper', 'talos'], profile_names(); "
-            "print(profile('talos').com_height_m)")
+            "assert profile_names() == ['g1', 'paper', 'talos'], profile_names(); "
+            "print(profile('talos').com_height_m, profile('g1').com_height_m)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout
-    assert float(out) == pytest.approx(0.87)
+    assert [float(v) for v in out.split()] == pytest.approx([0.87, 0.64])

@@ -124,6 +124,7 @@ def build_spec(desc: RobotDescription, pedestrians: int = 0,
         g.contype, g.conaffinity = ROBOT_BITS
         g.friction = [ph.sole_friction, 0.005, 0.0001]
         g.condim = 3
+        g.density = 0.0  # the sole box adds no mass: the URDF's links carry it all
 
     for joint in spec.joints:
         if joint.type != mujoco.mjtJoint.mjJNT_HINGE:

@@ -6,24 +6,32 @@ import pinocchio as pin
 import pytest
 from conftest import walk
 
-from crowdwalk.models.description import TALOS, robots_dir
+import xml.etree.ElementTree as ET
+
+from crowdwalk.models.description import G1, ROBOTS, TALOS, robots_dir, urdf_path
 from crowdwalk.models.mapping import JointMap
-from crowdwalk.models.mujoco_model import build
+from crowdwalk.models.mujoco_model import build, servo_gains
 from crowdwalk.models.pedestrians import PEDESTRIAN, place, robot_contacts
 from crowdwalk.models.pinocchio_model import load
 from crowdwalk.models.posture import walking_posture
-from crowdwalk.models.profile import talos_profile
+from crowdwalk.models.profile import g1_profile, talos_profile
+from crowdwalk.models.scale import gravity_torque_nm
 from crowdwalk.planner import WalkingMpc, profile
 
 
-@pytest.fixture(scope="module")
-def pin_robot():
-    return load(TALOS)
+@pytest.fixture(scope="module", params=sorted(ROBOTS))
+def desc(request):
+    return ROBOTS[request.param]
 
 
 @pytest.fixture(scope="module")
-def mj_robot():
-    return build(TALOS, pedestrians=1)
+def pin_robot(desc):
+    return load(desc)
+
+
+@pytest.fixture(scope="module")
+def mj_robot(desc):
+    return build(desc, pedestrians=1)
 
 
 def _random_q(model: pin.Model, rng: np.random.Generator) -> np.ndarray:
@@ -42,17 +50,17 @@ def test_the_urdf_is_found_through_the_installed_distribution() -> None:
 
 
 @pytest.mark.fullbody
-def test_placements_masses_and_com_agree(pin_robot, mj_robot) -> None:
+def test_placements_masses_and_com_agree(desc, pin_robot, mj_robot) -> None:
     model, data = pin_robot.model, pin_robot.data()
     mj, mjd = mj_robot.model, mj_robot.data()
     jmap = JointMap(model, mj_robot)
-    assert model.nv == 38 and mj.nv == 38
-    frames = {name: getattr(TALOS, name) for name in
+    assert model.nv == mj.nv == {"talos": 38, "g1": 35}[desc.name]
+    frames = {name: getattr(desc, name) for name in
               ("left_sole", "right_sole", "left_hand", "right_hand", "torso")}
     bodies = {k: mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, v) for k, v in frames.items()}
     assert pin_robot.mass_kg == pytest.approx(float(mj.body_subtreemass[1]), abs=1e-6)
     rng = np.random.default_rng(0)
-    root = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, TALOS.root_link)
+    root = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, desc.root_link)
     for _ in range(100):
         q = _random_q(model, rng)
         pin.framesForwardKinematics(model, data, q)
@@ -141,29 +149,82 @@ def test_a_pedestrian_walking_into_the_robot_is_reported_when_they_overlap(
     assert PEDESTRIAN.radius_m == 0.25
 
 
-def test_walking_posture_and_the_derived_profile(pin_robot) -> None:
-    prof = talos_profile()
-    assert profile("talos") is prof
+def test_walking_posture_and_the_derived_profile(desc, pin_robot) -> None:
+    prof = {"talos": talos_profile, "g1": g1_profile}[desc.name]()
+    assert profile(desc.name) is prof
     q = walking_posture(pin_robot, prof.com_height_m)
     data = pin_robot.data()
     pin.framesForwardKinematics(pin_robot.model, data, q)
     com = pin.centerOfMass(pin_robot.model, data, q)
-    assert com[2] == pytest.approx(0.87, abs=1e-9)
+    assert com[2] == pytest.approx(desc.walking_com_height_m, abs=1e-9)
     for fid in (pin_robot.left_sole, pin_robot.right_sole):
         assert abs(data.oMf[fid].translation[2]) < 1e-9  # soles flat on the floor
         np.testing.assert_allclose(data.oMf[fid].rotation, np.eye(3), atol=1e-8)
-    knee = q[pin_robot.model.joints[pin_robot.model.getJointId("leg_left_4_joint")].idx_q]
+    knee = q[pin_robot.model.joints[pin_robot.model.getJointId(desc.left_leg_joints[1])].idx_q]
     assert 0.8 < knee < 1.1  # bent, no deep crouch
-    assert prof.foot_length_m < TALOS.sole_size_m[0] and prof.foot_width_m < TALOS.sole_size_m[1]
+    assert prof.foot_length_m < desc.sole_size_m[0] and prof.foot_width_m < desc.sole_size_m[1]
+    assert prof.terminal_cop_half_m[0] <= prof.foot_length_m / 2
+    assert prof.terminal_cop_half_m[1] <= prof.foot_width_m / 2
     stance = abs(data.oMf[pin_robot.left_sole].translation[1]
                  - data.oMf[pin_robot.right_sole].translation[1])
     assert prof.min_step_width_m == pytest.approx(stance, abs=1e-3)
+    assert prof.leg_stride_m[1] > stance / 2  # the CoM can cross over to either support
     assert prof.step_region.forward_m >= 0.40  # 0.5 m/s with 0.8 s steps
     assert 0.2 < prof.leg_stride_m[0] < 0.35
 
 
-def test_the_talos_profile_walks_at_the_reference_speed() -> None:
-    mpc = WalkingMpc(profile("talos"))
+def test_the_talos_profile_and_servo_gains_are_those_of_the_study() -> None:
+    """The size-relative rules give Talos the values its results were measured with."""
+    prof = talos_profile()
+    assert (prof.foot_length_m, prof.foot_width_m) == (0.13, 0.07)
+    assert prof.leg_stride_m == (0.258, 0.128)
+    assert prof.terminal_cop_half_m == (0.02, 0.02)
+    assert (prof.step_region.forward_m, prof.step_region.min_gap_m) == (0.516, 0.1)
+    assert servo_gains(TALOS) == {"legs": 3e4, "torso": 3e4, "arms": 500.0, "head": 100.0,
+                                  "grippers": 50.0}
+
+
+def test_g1_servo_gains_scale_with_its_weight_and_leg() -> None:
+    """G1's leg servos deflect as much as Talos's under their own robot's weight: kp in
+    proportion to ``m g L`` (to two significant figures)."""
+    ratio = gravity_torque_nm(load(G1)) / gravity_torque_nm(load(TALOS))
+    assert 0.25 < ratio < 0.4  # 33 kg against 90 kg, legs 0.61 m against 0.71 m
+    gains = servo_gains(G1)
+    assert gains["legs"] == pytest.approx(3e4 * ratio, rel=0.05)
+    assert gains["arms"] == pytest.approx(500 * ratio, rel=0.05)
+
+
+def test_g1_sole_frames_sit_under_its_contact_spheres() -> None:
+    """The URDF's four contact spheres of each foot, read from the file: the added sole frame
+    is at their middle, on the plane they touch the floor with, and the sole box lies 1 cm
+    inside them."""
+    robot = load(G1)
+    root = ET.parse(urdf_path(G1)).getroot()
+    model, data = robot.model, robot.data()
+    pin.framesForwardKinematics(model, data, robot.q_initial)
+    for link, sole in zip(G1.foot_links, (robot.left_sole, robot.right_sole)):
+        spheres = [(np.array([float(v) for v in c.find("origin").get("xyz").split()]),
+                    float(c.find("geometry/sphere").get("radius")))
+                   for c in next(n for n in root.iter("link") if n.get("name") == link)
+                   .iter("collision")]
+        assert len(spheres) == 4
+        bottom = np.array([p - [0, 0, r] for p, r in spheres])  # in the foot link
+        world_from_foot = data.oMf[model.getFrameId(link)]
+        world_from_sole = data.oMf[sole]
+        foot_from_sole = world_from_foot.actInv(world_from_sole)
+        lo, hi = bottom.min(axis=0), bottom.max(axis=0)
+        np.testing.assert_allclose(foot_from_sole.translation, (lo + hi) / 2, atol=1e-3)
+        assert np.allclose(foot_from_sole.rotation, np.eye(3))
+        radius = spheres[0][1]
+        length = hi[0] - lo[0] + 2 * radius  # the spheres' footprint, 0.18 m long
+        heel_width = 2 * radius + np.ptp([p[1] for p, _ in spheres if p[0] < 0])  # 0.06 m
+        assert length - 0.02 <= G1.sole_size_m[0] < length
+        assert G1.sole_size_m[1] <= heel_width
+
+
+@pytest.mark.parametrize("name", sorted(ROBOTS))
+def test_the_robot_profiles_walk_at_the_reference_speed(name) -> None:
+    mpc = WalkingMpc(profile(name))
     states, _, _, _ = walk(mpc, 120, period=1)
     com = states[:, :, 0]
     v = (com[120, 0] - com[56, 0]) / 6.4

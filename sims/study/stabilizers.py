@@ -2,12 +2,12 @@
 
 200 full-body episodes per stabiliser: five cells over M, Z and the perception uncertainty,
 times the seeds ``SEEDS`` (1000 to 1039; the gains were chosen on the crowd-free walk, seed
-0), each 20 s on the talos profile, counted with the disagreement kinds of
-``crowdwalk.sims.study.validate``. With ``full`` the plans keep ``PLAN_MARGIN_M`` more than
-sigma0 from people, and the body is checked at sigma0 (``with_plan_margin``); ``dcm`` and
-``none`` plan and are checked at sigma0::
+0), each 20 s on the robot's own profile (talos by default), counted with the disagreement
+kinds of ``crowdwalk.sims.study.validate``. With ``full`` the plans keep ``PLAN_MARGIN_M``
+more than sigma0 from people, and the body is checked at sigma0 (``with_plan_margin``);
+``dcm`` and ``none`` plan and are checked at sigma0::
 
-    python -m crowdwalk.sims.study.stabilizers [full,dcm [ROWS.json]]
+    python -m crowdwalk.sims.study.stabilizers [full,dcm [ROWS.json [ROBOT]]]
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ import sys
 
 import numpy as np
 
+from crowdwalk.models.description import robot
 from crowdwalk.sims.body.factory import full_body, with_plan_margin
 from crowdwalk.sims.body.settings import FullBodySettings
 from crowdwalk.sims.episode.loop import run_episode
@@ -29,28 +30,32 @@ from crowdwalk.sims.study.validate import disagreement
 CELLS = ((1, 8, 0.0, 0.0), (4, 16, 0.0, 0.0), (8, 16, 0.15, 0.05), (4, 32, 0.3, 0.1),
          (1, 16, 0.15, 0.0))
 SEEDS = range(1000, 1040)
-#: More than twice the largest CoM tracking error of ``full`` crowd-free (7.7 mm over 20 s)
-#: [m].
+#: More than twice the largest CoM tracking error of ``full`` crowd-free over 20 s (Talos
+#: 7.7 mm, G1 9.9 mm) [m].
 PLAN_MARGIN_M = 0.02
 
 
-def run_one(job: tuple[int, int, float, float, int, str]) -> dict:
+def run_one(job: tuple[int, int, float, float, int, str, str]) -> dict:
     """One episode's summary (flat JSON), with its stabiliser and disagreement kind."""
-    m, z, pos_unc, vel_unc, seed, stabilizer = job
+    m, z, pos_unc, vel_unc, seed, stabilizer, name = job
     config = EpisodeConfig(M=m, Z=z, seed=seed, pos_unc=pos_unc, vel_unc=vel_unc,
-                           duration=20.0, profile="talos")
+                           duration=20.0, profile=name)
     margin = PLAN_MARGIN_M if stabilizer == "full" else 0.0
     config = with_plan_margin(config, margin)
     settings = FullBodySettings(stabilizer=stabilizer, plan_margin_m=margin)
-    row = run_episode(config, body=full_body(config, settings=settings)).summary.to_dict()
+    body = full_body(config, settings=settings, desc=robot(name))
+    row = run_episode(config, body=body).summary.to_dict()
     row["stabilizer"] = stabilizer
     row["kind"] = disagreement(row)
     return row
 
 
-def compare(stabilizers: tuple[str, ...], workers: int = 2) -> tuple[str, list[dict]]:
+def compare(stabilizers: tuple[str, ...], workers: int = 2,
+            robot_name: str = "talos") -> tuple[str, list[dict]]:
     """Markdown (``table``) and the rows of the episodes of every stabiliser."""
-    jobs = [(*cell, seed, s) for s in stabilizers for cell in CELLS for seed in SEEDS]
+    robot(robot_name)  # an unknown name fails here, before any episode
+    jobs = [(*cell, seed, s, robot_name) for s in stabilizers for cell in CELLS
+            for seed in SEEDS]
     with local_executor(workers) as pool:
         rows = list(pool.map(run_one, jobs))
     return table(rows, stabilizers), rows
@@ -75,7 +80,7 @@ def table(rows: list[dict], stabilizers: tuple[str, ...]) -> str:
 
 if __name__ == "__main__":
     names = tuple(sys.argv[1].split(",")) if len(sys.argv) > 1 else ("full", "dcm")
-    text, rows = compare(names)
+    text, rows = compare(names, robot_name=sys.argv[3] if len(sys.argv) > 3 else "talos")
     if len(sys.argv) > 2:  # the rows as JSON
         with open(sys.argv[2], "w") as f:
             json.dump(rows, f, default=str)

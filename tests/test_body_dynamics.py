@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from crowdwalk.models.description import G1
 from crowdwalk.sims.body.factory import full_body
 from crowdwalk.sims.body.sensing import Sensors
 from crowdwalk.sims.body.settings import FullBodySettings
@@ -115,3 +116,22 @@ def test_the_full_stabiliser_realises_the_plan():
     assert full.landing_yaw_max_rad < math.radians(2.0) < dcm.landing_yaw_max_rad
     assert full.com_error_median < 0.005 < dcm.com_error_median
     assert full.com_error_max < 0.015
+
+
+def test_g1_walks_on_the_same_stabiliser():
+    """Unitree G1, with no value of its own beyond its description and derived profile: a
+    crowd-free 10 s walk at 0.5 m/s meets the fidelity figures Talos meets (ZMP RMS under
+    3 cm in single support, under 5 % of ticks on an edge, tilt under 0.02 rad, slip under
+    1 cm, landings within 1.5 cm)."""
+    config = EpisodeConfig(M=4, Z=0, seed=0, duration=10.0, profile="g1")
+    result = run_episode(config, body=full_body(config, stabilizer="full", desc=G1))
+    body = result.summary.body
+    assert not body.fell and not body.diverged
+    assert result.summary.reduced.distance_travelled > 4.0  # about 0.5 m/s
+    assert max(body.zmp_tracking_rms_x_m, body.zmp_tracking_rms_y_m) < 0.03
+    assert body.zmp_outside_ratio < 0.05
+    assert body.stance_tilt_max < 0.02
+    assert body.foot_slip_max < 0.01
+    assert body.landings >= 10
+    assert body.landing_error_max_m < 0.015
+    assert body.com_error_max < 0.015

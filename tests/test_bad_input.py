@@ -22,8 +22,9 @@ from crowdwalk.sims.cli import main as cli
 from crowdwalk.sims.study.grid import Grid
 from crowdwalk.sims.study.jobs import run_jobs
 from crowdwalk.sims.study.progress import Progress
-from crowdwalk.sims.study.store import Store, StoreError, done_row
+from crowdwalk.sims.study.store import Store, StoreError, done_row, has_table
 from crowdwalk.sims.study.sweep import STUDY_COLUMNS, run_sweep
+from crowdwalk.sims.study.validate import FULLBODY_COLUMNS, fullbody_table
 
 TINY = ["--M", "4", "--Z", "0", "--crowds", "1", "--duration", "1"]
 ARGS = {"sweep": TINY, "report": [], "validate": ["--sample", "1"]}
@@ -105,6 +106,13 @@ def _bad(capsys, tmp_path, argv, message) -> None:
          "crowdwalk sweep: --rerun-every: expected an integer >= 1, received 0"),
         (["--preset", "smoke", "--workers", "0"],
          "crowdwalk sweep: --workers: expected an integer >= 1, received 0"),
+        ([*TINY, "--robot", "g1", "--profile", "talos"], "crowdwalk sweep: --profile: "
+         "expected 'g1' with --robot g1 (the robot's own profile), received 'talos'"),
+        (["--preset", "smoke", "--robot", "talos", "--profile", "paper"], "crowdwalk sweep: "
+         "--profile: expected 'talos' with --robot talos (the robot's own profile), received "
+         "'paper'"),
+        ([*TINY, "--robot", "hrp4"], "crowdwalk sweep: argument --robot: invalid choice: "
+         "'hrp4' (choose from 'g1', 'talos')"),
     ],
 )
 def test_bad_sweep_grid(tmp_path, capsys, monkeypatch, argv, message) -> None:
@@ -150,6 +158,58 @@ def test_db_without_the_study_table(tmp_path, capsys, monkeypatch) -> None:
     _bad(capsys, tmp_path, ["report", "--db", str(db)],
          f"crowdwalk report: --db: expected a results database with a table 'episodes', "
          f"received '{db}' (no such table)")
+
+
+def test_sweep_robot_plans_for_its_profile(tmp_path, capsys, monkeypatch) -> None:
+    monkeypatch.setattr(cli, "executor_factory", _threads)
+    for i, extra in enumerate([["--robot", "g1"], ["--robot", "g1", "--profile", "g1"], []]):
+        db = tmp_path / f"{i}.sqlite"
+        code, out, _ = _run(capsys, ["-q", "sweep", *TINY, *extra, "--db", str(db)])
+        assert code == 0 and json.loads(out)["ran"] == 1
+        with Store(db, STUDY_COLUMNS, readonly=True) as store:
+            (row,) = store.rows("done")
+        assert row["profile"] == ("g1" if extra else "paper")
+
+
+def test_validate_an_unknown_robot(study, capsys, monkeypatch) -> None:
+    root = study.parent.parent
+    monkeypatch.chdir(root)
+    monkeypatch.setattr(cli, "executor_factory", _threads)
+    _bad(capsys, root, ["validate", "--db", str(study), "--robot", "hrp4"],
+         "crowdwalk validate: argument --robot: invalid choice: 'hrp4' (choose from 'g1', "
+         "'talos')")
+    assert not has_table(study, "fullbody") and not has_table(study, "fullbody_hrp4")
+
+
+def test_fullbody_table_per_robot() -> None:
+    assert fullbody_table() == fullbody_table("talos") == "fullbody"
+    assert fullbody_table("g1") == "fullbody_g1"
+    with pytest.raises(ValueError, match=r"^robot: expected one of \['g1', 'talos'\], "
+                                         r"received 'hrp4'$"):
+        fullbody_table("hrp4")
+
+
+@pytest.mark.fullbody
+def test_validate_with_g1_into_its_own_table(study, capsys, monkeypatch) -> None:
+    """``validate --robot g1``: the study's scenarios walked by G1 on the g1 profile, in the
+    table fullbody_g1 (Talos's table untouched), and in the report beside nothing of Talos."""
+    root = study.parent.parent
+    monkeypatch.chdir(root)
+    monkeypatch.setattr(cli, "executor_factory", _threads)
+    code, out, err = _run(capsys, ["-q", "validate", "--db", str(study), "--sample", "all",
+                                   "--robot", "g1"])
+    assert code == 0 and err == "" and json.loads(out)["ran"] == 2
+    assert has_table(study, "fullbody_g1") and not has_table(study, "fullbody")
+    with Store(study, FULLBODY_COLUMNS, table="fullbody_g1", readonly=True) as store:
+        rows = store.rows("done")
+    assert len(rows) == 2
+    assert {(r["profile"], r["study_profile"], r["fell"]) for r in rows} == {("g1", "paper", 0)}
+    code, out, _ = _run(capsys, ["-q", "validate", "--db", str(study), "--sample", "all",
+                                 "--robot", "g1"])
+    assert code == 0 and json.loads(out)["skipped"] == 2
+    code, out, _ = _run(capsys, ["report", "--db", str(study)])
+    assert code == 0 and "## Full-body validation (g1 profile)" in out
+    assert "2/2 agree (2 run)" in out and "talos profile" not in out
 
 
 def test_validate_a_study_with_nothing_finished(tmp_path, capsys, monkeypatch) -> None:
@@ -306,7 +366,11 @@ def test_help_shows_defaults_and_choices(capsys) -> None:
     assert "{" + ",".join(profile_names()) + "}" in out and "{paper,perception,smoke}" in out
     code, out, _ = _run(capsys, ["episode", "--help"])
     assert code == 0 and "(default: 20.0)" in out and "(default: 4)" in out
-    assert "talos" in profile_names() and "{paper,talos}" in out
+    assert {"g1", "talos"} <= set(profile_names()) and "{g1,paper,talos}" in out
+    assert "--robot {g1,talos}" in out and "walk the plans with the robot in MuJoCo" in out
+    for command in ("sweep", "validate", "bench"):
+        code, out, _ = _run(capsys, [command, "--help"])
+        assert code == 0 and "--robot {g1,talos}" in out
 
 
 def test_version(capsys) -> None:

@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 
 from crowdwalk import __version__
+from crowdwalk.models.description import G1, TALOS
 from crowdwalk.planner import profile_names
+from crowdwalk.sims.cli import bench
 from crowdwalk.sims.cli.main import main
 
 TIMING = {"wall_s", "replan_ms_median", "replan_ms_max"}
@@ -80,6 +82,86 @@ def test_crowd_free_walk_summary(capsys) -> None:
     assert s["infeasible_replans"] == 0 and s["replans"] == 25
 
 
+def test_robot_picks_its_profile(tmp_path, capsys) -> None:
+    """``--robot g1`` alone: a reduced episode planned for the g1 profile (CoM 0.64 m), the
+    same as ``--profile g1`` and as ``--robot g1 --profile g1``."""
+    base = ["episode", "--Z", "0", "--duration", "2", "--json"]
+    summaries = []
+    for i, extra in enumerate([["--robot", "g1"], ["--profile", "g1"],
+                               ["--robot", "g1", "--profile", "g1"]]):
+        trace = tmp_path / f"{i}.npz"
+        code, out, err = _run(capsys, [*base, *extra, "--trace", str(trace)])
+        assert code == 0 and err == ""
+        summaries.append({k: v for k, v in json.loads(out).items() if k not in TIMING})
+        with np.load(trace) as tr:
+            config = json.loads(str(tr["config"]))
+        assert config["profile"] == "g1" and config["robot"]["com_height_m"] == 0.64
+    assert summaries[0]["profile"] == "g1" and summaries[0]["distance_travelled"] > 0.2
+    assert summaries[0] == summaries[1] == summaries[2]
+    code, out, _ = _run(capsys, base)
+    assert code == 0 and json.loads(out)["profile"] == "paper"
+
+
+@pytest.mark.fullbody
+@pytest.mark.parametrize("choice", [["--robot", "g1"], ["--profile", "g1"]])
+def test_fullbody_g1_walks_the_g1_body(tmp_path, capsys, choice) -> None:
+    """``--fullbody`` with ``--robot g1``, or with the g1 profile alone: G1's body (29
+    joints: 36 configuration coordinates, Talos's 39) walks the g1 plans without falling."""
+    trace = tmp_path / "g1.npz"
+    code, out, err = _run(capsys, ["episode", "--fullbody", *choice, "--stabilizer", "full",
+                                   "--Z", "0", "--duration", "2", "--json", "--trace",
+                                   str(trace)])
+    s = json.loads(out)
+    assert code == 0 and err == ""
+    assert s["profile"] == "g1" and not s["fell"] and not s["diverged"]
+    assert s["distance_travelled"] > 0.2
+    with np.load(trace) as tr:
+        assert tr["q"].shape[1] == 36
+
+
+def test_bench_passes_the_robot_on(capsys, monkeypatch) -> None:
+    """``bench wbc|fullbody`` walk the robot's body (Talos unless told); ``bench
+    planner|episode`` plan for its profile (the paper's unless told)."""
+    calls = []
+    for name in ("bench_planner", "bench_episode", "bench_wbc", "bench_fullbody"):
+        monkeypatch.setattr(bench, name, lambda *a, _n=name, **kw: calls.append((_n, a, kw)))
+    for what in ("planner", "episode", "wbc", "fullbody"):
+        assert main(["bench", what]) == 0
+        assert main(["bench", what, "--robot", "g1"]) == 0
+    assert calls == [("bench_planner", (200,), {"profile": "paper"}),
+                     ("bench_planner", (200,), {"profile": "g1"}),
+                     ("bench_episode", (5,), {"profile": "paper"}),
+                     ("bench_episode", (5,), {"profile": "g1"}),
+                     ("bench_wbc", (), {"desc": TALOS}), ("bench_wbc", (), {"desc": G1}),
+                     ("bench_fullbody", (), {"desc": TALOS}),
+                     ("bench_fullbody", (), {"desc": G1})]
+    code, out, err = _run(capsys, ["bench", "wbc", "--robot", "hrp4"])
+    assert code == 2 and out == "" and err == ("crowdwalk bench: argument --robot: invalid "
+                                               "choice: 'hrp4' (choose from 'g1', 'talos')\n")
+
+
+def test_bench_figures_name_the_robot_and_the_profile(capsys) -> None:
+    bench.bench_wbc(seconds=1.0, desc=G1)
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[1] == "IK ticks of a 1 s walk (G1, nv = 35, 200 Hz):"
+    bench.bench_episode(repeats=1, profile="g1")
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[1] == "profile: g1" and lines[2].startswith("seed 0: wall ")
+    bench.bench_episode(repeats=1)
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("machine: ") and lines[1].startswith("seed 0: wall ")
+
+
+@pytest.mark.fullbody
+def test_bench_fullbody_on_g1(capsys) -> None:
+    out = bench.bench_fullbody(seconds=1.0, repeats=1, desc=G1)
+    text = capsys.readouterr().out
+    assert "dcm: 1 s crowd-free walk on G1 (1 ms physics, 200 Hz IK), fell: False" in text
+    assert "full: 1 s crowd-free walk on G1 (1 ms physics, 200 Hz IK), fell: False" in text
+    assert "Talos" not in text
+    assert all(r["realtime_factor"] > 0 for runs in out.values() for r in runs)
+
+
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
@@ -119,9 +201,18 @@ def test_crowd_free_walk_summary(capsys) -> None:
          "--fullbody, in physics"),
         (["--fullbody", "--kinematic", "--dynamics-filter"], "crowdwalk episode: "
          "--dynamics-filter: expected together with --fullbody, in physics"),
-        (["--fullbody", "--profile", "paper"], "crowdwalk episode: --profile: expected "
-         "'talos' for a full-body episode (the profile derived from the body), received "
+        (["--fullbody", "--profile", "paper"], "crowdwalk episode: --profile: expected a "
+         "robot's own profile with --fullbody (one of ['g1', 'talos']), received 'paper' (a "
+         "profile of no body)"),
+        (["--robot", "g1", "--profile", "talos"], "crowdwalk episode: --profile: expected "
+         "'g1' with --robot g1 (the robot's own profile), received 'talos'"),
+        (["--robot", "g1", "--profile", "paper", "--fullbody"], "crowdwalk episode: "
+         "--profile: expected 'g1' with --robot g1 (the robot's own profile), received "
          "'paper'"),
+        (["--robot", "talos", "--profile", "paper"], "crowdwalk episode: --profile: expected "
+         "'talos' with --robot talos (the robot's own profile), received 'paper'"),
+        (["--robot", "hrp4"], "crowdwalk episode: argument --robot: invalid choice: 'hrp4' "
+         "(choose from 'g1', 'talos')"),
         (["--phase", "8"],
          "crowdwalk episode: --phase: expected an integer in [0, 7], received 8"),
     ],

@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 
-from crowdwalk.models.description import TALOS
+from crowdwalk.models.description import TALOS, RobotDescription
 from crowdwalk.models.pinocchio_model import load
 from crowdwalk.models.posture import walking_posture
 from crowdwalk.planner import Navigator, WalkingMpc
@@ -18,6 +18,9 @@ from crowdwalk.sims.episode.loop import run_episode
 from crowdwalk.sims.scenario.config import EpisodeConfig
 from crowdwalk.sims.scenario.crowd import wall
 from crowdwalk.wbc.tracker import WholeBodyTracker
+
+#: The profile of ``bench planner`` and ``bench episode``'s reduced-model episodes.
+REDUCED_PROFILE = "paper"
 
 
 class RecordingBackend(QpBackend):
@@ -37,15 +40,17 @@ class RecordingBackend(QpBackend):
         return result
 
 
-def harvest_problems(seeds=range(3)) -> list[tuple[QpProblem, QpResult]]:
-    """QPs of the project's own kind, with daqp's verdicts: a crowd-free walk, crowd episodes,
-    and a wall of people that forces infeasible re-plans."""
+def harvest_problems(seeds=range(3),
+                     profile: str = REDUCED_PROFILE) -> list[tuple[QpProblem, QpResult]]:
+    """QPs of the project's own kind, planned for ``profile``, with daqp's verdicts: a
+    crowd-free walk, crowd episodes, and a wall of people that forces infeasible re-plans."""
     rec = RecordingBackend(DaqpBackend())
-    run_episode(EpisodeConfig(M=1, Z=0, duration=6.0), backend=rec)
+    run_episode(EpisodeConfig(M=1, Z=0, duration=6.0, profile=profile), backend=rec)
     for seed in seeds:
-        run_episode(EpisodeConfig(M=1, Z=32, seed=seed, duration=10.0), backend=rec)
-    run_episode(EpisodeConfig(M=4, Z=9, duration=8.0), crowd=wall(9, 8.0, 0.8, -1.0),
-                backend=rec)
+        run_episode(EpisodeConfig(M=1, Z=32, seed=seed, duration=10.0, profile=profile),
+                    backend=rec)
+    run_episode(EpisodeConfig(M=4, Z=9, duration=8.0, profile=profile),
+                crowd=wall(9, 8.0, 0.8, -1.0), backend=rec)
     return rec.problems
 
 
@@ -60,6 +65,18 @@ def machine() -> str:
             f"numpy {np.__version__}")
 
 
+def _header(profile: str) -> None:
+    """The machine, and the reduced episodes' ``profile`` when it is not the default one."""
+    print(f"machine: {machine()}")
+    if profile != REDUCED_PROFILE:
+        print(f"profile: {profile}")
+
+
+def _display(desc: RobotDescription) -> str:
+    """The robot's name as printed: "Talos", "G1"."""
+    return desc.name.capitalize()
+
+
 def _stats(samples_s) -> str:
     a = np.asarray(samples_s) * 1e3
     if len(a) == 0:
@@ -67,11 +84,11 @@ def _stats(samples_s) -> str:
     return f"median {np.median(a):8.3f} ms   p95 {np.percentile(a, 95):8.3f} ms   (n={len(a)})"
 
 
-def bench_planner(repeats: int = 200) -> dict:
+def bench_planner(repeats: int = 200, profile: str = REDUCED_PROFILE) -> dict:
     """(a) building the QP, (b) the solve with each backend on feasible and infeasible QPs,
-    (c) the whole re-plan, and the ratio (c)/(b)."""
-    print(f"machine: {machine()}")
-    problems = harvest_problems()
+    (c) the whole re-plan, and the ratio (c)/(b); every plan for ``profile``."""
+    _header(profile)
+    problems = harvest_problems(profile=profile)
     feasible = [p for p, r in problems if r.ok]
     infeasible = [p for p, r in problems if not r.ok]
     rng = np.random.default_rng(0)
@@ -94,7 +111,8 @@ def bench_planner(repeats: int = 200) -> dict:
         backend = DaqpBackend() if name == "daqp" else ProxsuiteBackend()
         build, solve, whole = [], [], []
         for seed in range(3):
-            r = run_episode(EpisodeConfig(M=1, Z=32, seed=seed), backend=backend)
+            r = run_episode(EpisodeConfig(M=1, Z=32, seed=seed, profile=profile),
+                            backend=backend)
             build += [rec.build_s for rec in r.replans]
             solve += [rec.solve_s for rec in r.replans]
             whole += [rec.wall_s for rec in r.replans]
@@ -109,12 +127,13 @@ def bench_planner(repeats: int = 200) -> dict:
     return out
 
 
-def bench_episode(repeats: int = 5) -> dict:
-    """Median re-plan time and simulated seconds per wall second, Z = 32, M = 1."""
-    print(f"machine: {machine()}")
+def bench_episode(repeats: int = 5, profile: str = REDUCED_PROFILE) -> dict:
+    """Median re-plan time and simulated seconds per wall second, Z = 32, M = 1, planning
+    for ``profile``."""
+    _header(profile)
     walls, replans, rates = [], [], []
     for seed in range(repeats):
-        r = run_episode(EpisodeConfig(M=1, Z=32, seed=seed))
+        r = run_episode(EpisodeConfig(M=1, Z=32, seed=seed, profile=profile))
         s, v = r.summary, r.summary.reduced
         simulated = len(r.trace["t"]) * 0.1
         walls.append(s.wall_s)
@@ -128,11 +147,12 @@ def bench_episode(repeats: int = 5) -> dict:
     return {"wall_s": float(np.median(walls)), "replan_ms": float(np.median(replans))}
 
 
-def bench_wbc(seconds: float = 10.0) -> dict:
-    """One IK tick split into kinematics, QP assembly and solve, over a kinematic walk."""
+def bench_wbc(seconds: float = 10.0, desc: RobotDescription = TALOS) -> dict:
+    """One IK tick split into kinematics, QP assembly and solve, over a kinematic walk of
+    ``desc`` on its own profile."""
     print(f"machine: {machine()}")
-    prof = EpisodeConfig(profile="talos").robot
-    robot = load(TALOS)
+    prof = EpisodeConfig(profile=desc.name).robot
+    robot = load(desc)
     tracker = WholeBodyTracker(robot, prof, walking_posture(robot, prof.com_height_m))
     mpc = WalkingMpc(prof)
     nav = Navigator(mpc, 1)
@@ -157,7 +177,8 @@ def bench_wbc(seconds: float = 10.0) -> dict:
             sol.append(times.solve_s)
         x = x @ mpc.lipm.A.T + np.outer(u, mpc.lipm.B)
         nav.advance()
-    print(f"IK ticks of a {seconds:.0f} s walk (Talos, nv = {robot.model.nv}, 200 Hz):")
+    print(f"IK ticks of a {seconds:.0f} s walk ({_display(desc)}, nv = {robot.model.nv}, "
+          "200 Hz):")
     print(f"  kinematics     {_stats(kin)}")
     print(f"  QP assembly    {_stats(asm)}")
     print(f"  QP solve       {_stats(sol)}")
@@ -166,23 +187,25 @@ def bench_wbc(seconds: float = 10.0) -> dict:
             "assembly_ms": float(np.median(asm) * 1e3), "solve_ms": float(np.median(sol) * 1e3)}
 
 
-def bench_fullbody(seconds: float = 10.0, repeats: int = 2) -> dict:
-    """Real-time factor of a crowd-free full-body walk, split into physics, IK, the dynamics
-    filter and the rest; with the ``dcm`` and the ``full`` stabilisers, alternately."""
+def bench_fullbody(seconds: float = 10.0, repeats: int = 2,
+                   desc: RobotDescription = TALOS) -> dict:
+    """Real-time factor of a crowd-free full-body walk of ``desc`` on its own profile, split
+    into physics, IK, the dynamics filter and the rest; with the ``dcm`` and the ``full``
+    stabilisers, alternately."""
     print(f"machine: {machine()}")
-    config = EpisodeConfig(M=4, Z=0, profile="talos", duration=seconds)
+    config = EpisodeConfig(M=4, Z=0, profile=desc.name, duration=seconds)
     out: dict[str, list[dict]] = {"dcm": [], "full": []}
     for _ in range(repeats):
         for name in out:
-            r = run_episode(config, body=full_body(config, stabilizer=name))
+            r = run_episode(config, body=full_body(config, stabilizer=name, desc=desc))
             b = r.summary.body
             wall = r.summary.wall_s - b.setup_s
             planning = sum(rec.wall_s for rec in r.replans)
             dfilter = r.body.dynamics_filter
             filter_s = dfilter.wall_s if dfilter is not None else 0.0
             rest = wall - b.physics_s - b.ik_s - planning - filter_s
-            print(f"{name}: {seconds:.0f} s crowd-free walk on Talos (1 ms physics, 200 Hz IK), "
-                  f"fell: {b.fell}")
+            print(f"{name}: {seconds:.0f} s crowd-free walk on {_display(desc)} (1 ms physics, "
+                  f"200 Hz IK), fell: {b.fell}")
             print(f"  set-up {b.setup_s:.2f} s, then wall {wall:.2f} s: physics "
                   f"{b.physics_s:.2f} s, IK {b.ik_s:.2f} s, dynamics filter {filter_s:.2f} s, "
                   f"planning {planning:.3f} s, checks and logging {rest:.2f} s")

@@ -24,6 +24,7 @@ import sys
 import threading
 from pathlib import Path
 
+from crowdwalk.models.description import ROBOTS, TALOS, robot
 from crowdwalk.sims.body.factory import full_body, with_plan_margin
 from crowdwalk.sims.body.settings import FullBodySettings, Push
 from crowdwalk.sims.cli import bench
@@ -114,16 +115,18 @@ def _cmd_validate(args: argparse.Namespace) -> int:
         raise BadInput(f"crowdwalk validate: {e}") from None
     try:
         result = run_validation(args.db, args.sample, factory, quiet=args.quiet,
-                                recordings_dir=args.recordings)
+                                recordings_dir=args.recordings, robot=args.robot)
     except StoreError as e:  # raised when the database is opened, before any episode
         raise BadInput(f"crowdwalk validate: {e}") from None
     return _finished("validate", result)
 
 
 def _grid(args: argparse.Namespace) -> Grid:
+    if args.robot and args.profile is not None:
+        _require_robot_profile(args.profile, args.robot)
     explicit = {"M": args.M, "Z": args.Z, "pos_unc": args.pos_unc, "vel_unc": args.vel_unc,
                 "phase": args.phase, "crowds": args.crowds, "duration": args.duration,
-                "profile": args.profile, "perception": args.perception}
+                "profile": args.profile or args.robot, "perception": args.perception}
     if args.seeds is not None:
         if args.crowds is not None:
             raise ValueError("--seeds: expected either --seeds or --crowds, received both")
@@ -221,11 +224,18 @@ def _cmd_episode(args: argparse.Namespace) -> int:
         settings = FullBodySettings(push=parse_push(args.push) if args.push else None,
                                     dynamics_filter=args.dynamics_filter or None,
                                     plan_margin_m=args.plan_margin)
-        default_profile = "talos" if args.fullbody else "paper"
+        name = args.robot or (args.profile if args.profile in ROBOTS else TALOS.name)
+        default_profile = name if args.robot or args.fullbody else "paper"
         config = EpisodeConfig(M=args.M, Z=args.Z, seed=args.seed, pos_unc=args.pos_unc,
                                vel_unc=args.vel_unc, duration=args.duration, phase=args.phase,
                                profile=args.profile or default_profile, stop_at=args.stop_at,
                                perception=args.perception)
+        if args.robot:
+            _require_robot_profile(config.profile_name, args.robot)
+        elif args.fullbody and config.profile_name not in ROBOTS:
+            raise ValueError(f"--profile: expected a robot's own profile with --fullbody (one "
+                             f"of {sorted(ROBOTS)}), received {config.profile_name!r} (a "
+                             "profile of no body)")
         if args.plan_margin:
             config = with_plan_margin(config, args.plan_margin)
         if args.trace:
@@ -233,7 +243,8 @@ def _cmd_episode(args: argparse.Namespace) -> int:
         if args.rerun:
             check_writable(args.rerun, "--rerun")
         body = (full_body(config, stabilizer=args.stabilizer, settings=settings,
-                          kinematic=args.kinematic) if args.fullbody else None)
+                          kinematic=args.kinematic, desc=robot(name))
+                if args.fullbody else None)
     except ValueError as e:
         raise BadInput(f"crowdwalk episode: {_as_option(str(e))}") from None
     recorder = EpisodeRecorder() if args.rerun else None
@@ -251,6 +262,13 @@ def _cmd_episode(args: argparse.Namespace) -> int:
         for key, value in summary.items():
             print(f"{key:>32}: {value}")
     return 0
+
+
+def _require_robot_profile(profile: str, name: str) -> None:
+    """``--robot NAME`` plans for NAME's own profile: refuse any other ``--profile``."""
+    if profile != name:
+        raise ValueError(f"--profile: expected {name!r} with --robot {name} (the robot's own "
+                         f"profile), received {profile!r}")
 
 
 def parse_push(text: str) -> Push:
@@ -279,14 +297,16 @@ def _as_option(message: str) -> str:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
+    profile = args.robot or bench.REDUCED_PROFILE
+    desc = robot(args.robot or TALOS.name)
     if args.what == "planner":
-        bench.bench_planner(args.repeats or 200)
+        bench.bench_planner(args.repeats or 200, profile=profile)
     elif args.what == "episode":
-        bench.bench_episode(args.repeats or 5)
+        bench.bench_episode(args.repeats or 5, profile=profile)
     elif args.what == "wbc":
-        bench.bench_wbc()
+        bench.bench_wbc(desc=desc)
     else:
-        bench.bench_fullbody()
+        bench.bench_fullbody(desc=desc)
     return 0
 
 

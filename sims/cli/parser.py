@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from crowdwalk import __version__
+from crowdwalk.models.description import ROBOTS
 from crowdwalk.planner import profile_names
 from crowdwalk.sims.body.settings import STABILIZERS
 from crowdwalk.sims.scenario.perception import PERCEPTION_MODELS
@@ -37,6 +38,10 @@ def _profiles() -> str:
     return "{" + ",".join(profile_names()) + "}"
 
 
+def _robot_arg(p: argparse.ArgumentParser, help: str, default: str | None = None) -> None:
+    p.add_argument("--robot", default=default, choices=sorted(ROBOTS), help=help)
+
+
 def _episode_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--M", type=int, default=4, help="planning period [samples] (1..N)")
     p.add_argument("--Z", type=int, default=16, help="crowd size (0 = no crowd)")
@@ -47,7 +52,8 @@ def _episode_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--phase", type=int, default=0,
                    help="re-planning offset within the step [samples]")
     p.add_argument("--profile", default=None, metavar=_profiles(),
-                   help="robot profile (default: paper; talos with --fullbody)")
+                   help="robot profile (default: the robot's with --robot or --fullbody, "
+                        "else paper)")
     p.add_argument("--perception", default="persistent", choices=PERCEPTION_MODELS,
                    help="perception errors: none, kept per person, or redrawn every re-plan")
 
@@ -78,9 +84,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     ep = sub.add_parser("episode", help="one episode (reduced model)", formatter_class=_Help)
     _episode_args(ep)
+    _robot_arg(ep, "the humanoid: its planner profile, and its body with --fullbody (with "
+                   "--fullbody alone: the --profile's robot, else talos)")
     ep.add_argument("--stop-at", type=float, default=None, help="stop walking at this time [s]")
     ep.add_argument("--fullbody", action="store_true",
-                    help="walk the plans with Talos in MuJoCo (default profile: talos)")
+                    help="walk the plans with the robot in MuJoCo")
     ep.add_argument("--stabilizer", choices=STABILIZERS, default=None,
                     help="full body: full (on the robot's own sensors), dcm (DCM feedback on "
                          "the CoM target; the default) or none (the plan alone)")
@@ -128,7 +136,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--duration", type=float, default=None,
                     help="episode length [s] (default: the preset's, else 20)")
     sw.add_argument("--profile", default=None, metavar=_profiles(),
-                    help="robot profile (default: paper)")
+                    help="robot profile (default: the robot's with --robot, else paper)")
+    _robot_arg(sw, "plan for this humanoid's profile (a reduced-model sweep)")
     _study_args(sw, "results database (created with its folder if missing)")
     _executor_args(sw)
     sw.add_argument("--rerun-every", type=int, default=None, metavar="K",
@@ -139,6 +148,8 @@ def build_parser() -> argparse.ArgumentParser:
                         formatter_class=_Help)
     _study_args(va, "a study's results database")
     va.add_argument("--sample", type=_sample, default=60, help="scenarios to re-run, or 'all'")
+    _robot_arg(va, "the body the scenarios are re-run with, on its own profile (results in "
+                   "the table fullbody for talos, fullbody_ROBOT for another)", default="talos")
     _executor_args(va)
     va.add_argument("--recordings", default="logs/validate",
                     help="folder for the traces of disagreements")
@@ -151,6 +162,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="performance figures", formatter_class=_Help)
     bench.add_argument("what", choices=["planner", "episode", "wbc", "fullbody"])
     bench.add_argument("--repeats", type=int, default=None)
+    _robot_arg(bench, "wbc, fullbody: the humanoid (default: talos); planner, episode: plan for "
+                      "its profile (default: paper)")
     return parser
 
 

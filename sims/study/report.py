@@ -16,6 +16,7 @@ from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
 
+from crowdwalk.models.description import ROBOTS
 from crowdwalk.sims.study.findings import Finding, findings, findings_lines
 from crowdwalk.sims.study.stats import mcnemar_exact, wilson
 from crowdwalk.sims.study.store import Store
@@ -230,7 +231,7 @@ def failed_section(failed: list[dict], shown: int = 20) -> list[str]:
 def write_report(db: str | Path, out: str | Path | None) -> str:
     """The report of the study in ``db``; with ``out``, also its files there. A study run
     under several perception models gets one report per model, its files suffixed with the
-    model's name."""
+    model's name; then the full-body validation of each robot validated on it."""
     with Store(db, STUDY_COLUMNS, readonly=True) as store:
         rows = store.rows("done")
         failed = store.rows("failed")
@@ -244,9 +245,10 @@ def write_report(db: str | Path, out: str | Path | None) -> str:
         parts.append(text)
         files.append((f"_{model}" if len(models) > 1 else "", tables))
     text = "\n".join([*parts, *failed_section(failed)])
-    validation = agreement_report(db)
-    if validation:
-        text = f"{text}\n{validation}"
+    for name in ROBOTS:  # each validated body's section, Talos first
+        validation = agreement_report(db, name)
+        if validation:
+            text = f"{text}\n{validation}"
     if out is not None:
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)

@@ -2,11 +2,12 @@
 
 A stratified sample of a study's scenarios (every M and Z, with and without uncertainty,
 collided and not; strata visited round-robin in an order drawn from a fixed seed) is re-run
-as full-body episodes on the "talos" profile. Each full-body episode carries its own
-reduced-model verdict of the same plans, so the comparison is plan against body. Verdicts go
-in the table ``fullbody`` of the same database, keyed by the study's ``episode_id``, and the
-validation resumes like a sweep. Every disagreement is recorded (``.rrd``) under
-``recordings_dir``.
+as full-body episodes of one humanoid (``crowdwalk.models.description.ROBOTS``; Talos unless
+told), each on the robot's own profile. Each full-body episode carries its own reduced-model
+verdict of the same plans, so the comparison is plan against body. Verdicts go in the same
+database, in a table of the robot's (``fullbody_table``: ``fullbody`` for Talos,
+``fullbody_<robot>`` for any other), keyed by the study's ``episode_id``, and the validation
+resumes like a sweep. Every disagreement is recorded (``.rrd``) under ``recordings_dir``.
 """
 
 from __future__ import annotations
@@ -18,6 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
+from crowdwalk.models import description
+from crowdwalk.models.description import TALOS
 from crowdwalk.sims.body.factory import full_body
 from crowdwalk.sims.episode.loop import run_episode
 from crowdwalk.sims.episode.results import EpisodeSummary
@@ -34,6 +37,20 @@ FULLBODY_COLUMNS: dict[str, str] = {**EpisodeSummary.columns(body=True),
                                     "study_profile": "TEXT", "study_collided": "INTEGER"}
 SCENARIO = ("M", "Z", "seed", "pos_unc", "vel_unc", "phase", "duration", "perception")
 SIGMA0_KIND = "CoM within sigma0 of a person where the plan kept it"
+
+
+def fullbody_table(name: str = TALOS.name) -> str:
+    """The table of the robot ``name``'s validation in a study's database: ``fullbody`` for
+    Talos, ``fullbody_<name>`` for any other."""
+    description.robot(name)  # raises for an unknown robot
+    return "fullbody" if name == TALOS.name else f"fullbody_{name}"
+
+
+def recording_path(recordings_dir: str | Path, episode_id: str, name: str = TALOS.name) -> Path:
+    """Where the disagreement of ``episode_id`` on the robot ``name`` is recorded: one file per
+    episode and robot, ``<episode_id>.rrd`` for Talos."""
+    suffix = "" if name == TALOS.name else f"_{name}"
+    return Path(recordings_dir) / f"{episode_id}{suffix}.rrd"
 
 
 def stratified_sample(rows: list[dict], size: int | None, seed: int = SAMPLE_SEED) -> list[dict]:
@@ -61,20 +78,23 @@ def stratified_sample(rows: list[dict], size: int | None, seed: int = SAMPLE_SEE
 
 
 def run_fullbody_batch(jobs: list[dict]) -> list[dict]:
-    """Worker side: full-body episodes of study scenarios; never raises."""
+    """Worker side: full-body episodes of study scenarios, each of the job's ``robot`` on its
+    own profile; never raises."""
     out = []
     for job in jobs:
         scenario = {k: job[k] for k in SCENARIO}
-        row = {"episode_id": job["episode_id"], **scenario, "profile": "talos",
+        name = job["robot"]
+        row = {"episode_id": job["episode_id"], **scenario, "profile": name,
                "study_profile": job["study_profile"], "study_collided": job["study_collided"],
                "finished_at": time.time()}
         try:
-            config = EpisodeConfig(profile="talos", **scenario)
+            config = EpisodeConfig(profile=name, **scenario)
             recorder = EpisodeRecorder()
-            result = run_episode(config, observer=recorder, body=full_body(config))
+            result = run_episode(config, observer=recorder,
+                                 body=full_body(config, desc=description.robot(name)))
             row.update(result.summary.to_dict())
             if disagreement(row) is not None:  # always recorded
-                path = Path(job["recordings_dir"]) / f"{job['episode_id']}.rrd"
+                path = recording_path(job["recordings_dir"], job["episode_id"], name)
                 path.parent.mkdir(parents=True, exist_ok=True)
                 write(path, result, recorder)
                 row["recording"] = str(path)
@@ -126,9 +146,12 @@ def disagreement(row: dict) -> str | None:
 
 
 def run_validation(db: str | Path, sample: int | None, executor_factory, quiet: bool = False,
-                   recordings_dir: str | Path = "logs/validate") -> RunCounts:
-    """Re-run a stratified sample of the study in ``db`` as full-body episodes, into its
-    table ``fullbody``; the study's table is only read."""
+                   recordings_dir: str | Path = "logs/validate",
+                   robot: str = TALOS.name) -> RunCounts:
+    """Re-run a stratified sample of the study in ``db`` as full-body episodes of ``robot`` on
+    its own profile, into the robot's table (``fullbody_table``); the study's table is only
+    read."""
+    table = fullbody_table(robot)
     with Store(db, STUDY_COLUMNS, readonly=True) as study:
         rows = study.rows("done")
     if not rows:
@@ -136,20 +159,22 @@ def run_validation(db: str | Path, sample: int | None, executor_factory, quiet: 
     picked = stratified_sample(rows, sample)
     jobs = [(r["episode_id"], {**{k: r[k] for k in SCENARIO}, "episode_id": r["episode_id"],
                                "study_collided": bool(r["collided"]),
-                               "study_profile": r["profile"],
+                               "study_profile": r["profile"], "robot": robot,
                                "recordings_dir": str(recordings_dir)})
             for r in picked]
-    with Store(db, FULLBODY_COLUMNS, table="fullbody") as store:
+    with Store(db, FULLBODY_COLUMNS, table=table) as store:
         return run_jobs(jobs, store, run_fullbody_batch, executor_factory, batch_size=1,
                         quiet=quiet)
 
 
-def agreement_report(db: str | Path) -> str:
-    """Markdown: agreement per (M, Z), the disagreements, and talos against the study's
-    profile (paper, for the paper study) on the same scenarios."""
-    if not has_table(db, "fullbody"):
+def agreement_report(db: str | Path, robot: str = TALOS.name) -> str:
+    """Markdown: the validation of ``robot`` (its table, ``fullbody_table``): agreement per
+    (M, Z), the disagreements, and the robot's profile against the study's (paper, for the
+    paper study) on the same scenarios; empty if that robot was not validated."""
+    table = fullbody_table(robot)
+    if not has_table(db, table):
         return ""
-    with Store(db, FULLBODY_COLUMNS, table="fullbody", readonly=True) as store:
+    with Store(db, FULLBODY_COLUMNS, table=table, readonly=True) as store:
         rows = store.rows("done")
     if not rows:
         return ""
@@ -165,7 +190,7 @@ def agreement_report(db: str | Path) -> str:
         if kind is not None:
             listed.append((r, kind))
     zs = sorted({k[1] for k in cells})
-    lines = ["## Full-body validation (talos profile)", "",
+    lines = [f"## Full-body validation ({robot} profile)", "",
              "Per cell: episodes whose reduced verdict was collision-free and balanced, and how "
              "many of those the body walked with no fall, no pedestrian contact and its CoM "
              "sigma0 from everyone (of all the validated episodes of the cell).", "",
@@ -200,8 +225,8 @@ def agreement_report(db: str | Path) -> str:
     t_only = sum(bool(r["collided"]) and not r["study_collided"] for r in rows)
     p_only = sum(bool(r["study_collided"]) and not r["collided"] for r in rows)
     study = ", ".join(sorted({r["study_profile"] for r in rows}))
-    lines += ["", f"### Reduced verdicts: talos against the study's profile ({study})", "",
-              "| scenarios | different verdicts | collided only with talos | "
+    lines += ["", f"### Reduced verdicts: {robot} against the study's profile ({study})", "",
+              f"| scenarios | different verdicts | collided only with {robot} | "
               f"only with {study} |",
               "| --- | --- | --- | --- |",
               f"| {len(rows)} | {differ} | {t_only} | {p_only} |", ""]

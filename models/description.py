@@ -140,11 +140,14 @@ G1 = RobotDescription(
     walking_com_height_m=0.64,
     ankle_joints=(("left_ankle_pitch_joint", "left_ankle_roll_joint"),
                   ("right_ankle_pitch_joint", "right_ankle_roll_joint")),
-    initial_joints=tuple((f"{side}_{joint}", angle) for side in ("left", "right")
-                         for joint, angle in (("hip_pitch_joint", -0.3), ("knee_joint", 0.6),
-                                              ("ankle_pitch_joint", -0.3))) + (
+    initial_joints=(
+        ("left_hip_pitch_joint", -0.3), ("left_knee_joint", 0.6),
+        ("left_ankle_pitch_joint", -0.3),
+        ("right_hip_pitch_joint", -0.3), ("right_knee_joint", 0.6),
+        ("right_ankle_pitch_joint", -0.3),
         ("left_elbow_joint", 0.9), ("right_elbow_joint", 0.9),
-        ("left_shoulder_roll_joint", 0.2), ("right_shoulder_roll_joint", -0.2)),
+        ("left_shoulder_roll_joint", 0.2), ("right_shoulder_roll_joint", -0.2),
+    ),
     sole_in_foot_m=(0.035, 0.0, -0.035),
 )
 

@@ -66,7 +66,7 @@ def derived_profile(desc: RobotDescription = TALOS) -> RobotProfile:
     right = data.oMf[robot.right_sole].translation
     stance = float(abs(left[1] - right[1]))
     foot_l, foot_w = (round(size * (1 - 2 * margin), 3)
-                      for size, margin in zip(desc.sole_size_m, SOLE_MARGIN))
+                      for size, margin in zip(desc.sole_size_m, SOLE_MARGIN, strict=True))
     gap = stance - desc.sole_size_m[1]
     region = StepRegion(forward_m=round(2 * stride_x, 3), backward_m=round(stride_x, 3),
                         min_gap_m=round(gap + (desc.sole_size_m[1] - foot_w), 3),

@@ -1,12 +1,12 @@
 """The humanoid in Pinocchio and MuJoCo: same kinematics and masses, standing, pedestrians."""
 
+import xml.etree.ElementTree as ET
+
 import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
 from conftest import walk
-
-import xml.etree.ElementTree as ET
 
 from crowdwalk.models.description import G1, ROBOTS, TALOS, robots_dir, urdf_path
 from crowdwalk.models.mapping import JointMap
@@ -202,7 +202,7 @@ def test_g1_sole_frames_sit_under_its_contact_spheres() -> None:
     root = ET.parse(urdf_path(G1)).getroot()
     model, data = robot.model, robot.data()
     pin.framesForwardKinematics(model, data, robot.q_initial)
-    for link, sole in zip(G1.foot_links, (robot.left_sole, robot.right_sole)):
+    for link, sole in zip(G1.foot_links, (robot.left_sole, robot.right_sole), strict=True):
         spheres = [(np.array([float(v) for v in c.find("origin").get("xyz").split()]),
                     float(c.find("geometry/sphere").get("radius")))
                    for c in next(n for n in root.iter("link") if n.get("name") == link)

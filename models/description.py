@@ -145,6 +145,7 @@ G1 = RobotDescription(
         ("left_ankle_pitch_joint", -0.3),
         ("right_hip_pitch_joint", -0.3), ("right_knee_joint", 0.6),
         ("right_ankle_pitch_joint", -0.3),
+        ("left_hip_roll_joint", -0.05), ("right_hip_roll_joint", 0.05),
         ("left_elbow_joint", 0.9), ("right_elbow_joint", 0.9),
         ("left_shoulder_roll_joint", 0.2), ("right_shoulder_roll_joint", -0.2),
     ),

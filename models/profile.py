@@ -40,11 +40,11 @@ import pinocchio as pin
 
 from crowdwalk.models.description import G1, TALOS, RobotDescription
 from crowdwalk.models.pinocchio_model import load
-from crowdwalk.models.posture import walking_posture
+from crowdwalk.models.posture import LIMIT_MARGIN_RAD, walking_posture
 from crowdwalk.planner.params import RobotProfile, StepRegion
 
 SOLE_MARGIN = (0.19, 0.23)
-TERMINAL_COP_HALF_M = (0.02, 0.02)
+TERMINAL_COP_SHARE = (0.19, 0.31)
 STRETCH = 0.97
 
 
@@ -68,21 +68,24 @@ def derived_profile(desc: RobotDescription = TALOS) -> RobotProfile:
     foot_l, foot_w = (round(size * (1 - 2 * margin), 3)
                       for size, margin in zip(desc.sole_size_m, SOLE_MARGIN, strict=True))
     gap = stance - desc.sole_size_m[1]
+    roll = model.joints[model.getJointId(desc.ankle_joints[0][1])].idx_q
+    roll_range = min(-model.lowerPositionLimit[roll], model.upperPositionLimit[roll])
+    splay = hip_offset + (hip[2] - ankle[2]) * np.tan(roll_range - LIMIT_MARGIN_RAD)
     region = StepRegion(forward_m=round(2 * stride_x, 3), backward_m=round(stride_x, 3),
                         min_gap_m=round(gap + (desc.sole_size_m[1] - foot_w), 3),
-                        max_width_m=round(stance + stride_x / 2, 3))
+                        max_width_m=round(float(min(stance + stride_x / 2, splay)), 3))
     return RobotProfile(name=desc.name, com_height_m=desc.walking_com_height_m,
                         foot_length_m=round(foot_l, 3), foot_width_m=round(foot_w, 3),
                         leg_stride_m=(round(stride_x, 3), round(stride_y, 3)),
                         step_region=region,
-                        terminal_cop_half_m=(min(TERMINAL_COP_HALF_M[0], foot_l / 2),
-                                             min(TERMINAL_COP_HALF_M[1], foot_w / 2)))
+                        terminal_cop_half_m=tuple(
+                            round(share * size / 2, 3) for share, size in
+                            zip(TERMINAL_COP_SHARE, desc.sole_size_m, strict=True)))
 
 
 def talos_profile() -> RobotProfile:
     """The "talos" profile (declared to the planner in pyproject.toml's entry points)."""
     return derived_profile(TALOS)
-
 
 
 def g1_profile() -> RobotProfile:

@@ -182,6 +182,19 @@ def test_the_talos_profile_and_servo_gains_are_those_of_the_study() -> None:
     assert (prof.step_region.forward_m, prof.step_region.min_gap_m) == (0.516, 0.1)
     assert servo_gains(TALOS) == {"legs": 3e4, "torso": 3e4, "arms": 500.0, "head": 100.0,
                                   "grippers": 50.0}
+    assert prof.step_region.max_width_m == 0.299  # stance + half a stride: its ankles allow it
+
+
+def test_g1_profile_fits_its_narrow_soles_and_ankle_roll_range() -> None:
+    """G1's terminal CoP box is the same share of its sole as Talos's, and its widest step
+    is set by its ankle roll range (0.26 rad against Talos's 0.52), below stance plus half a
+    stride."""
+    prof = g1_profile()
+    assert prof.terminal_cop_half_m == (0.016, 0.009)
+    region = prof.step_region
+    assert region.max_width_m == 0.233
+    assert region.max_width_m < prof.min_step_width_m + prof.leg_stride_m[0] / 2
+    assert region.max_width_m - prof.min_step_width_m > 0.05  # room to step sideways
 
 
 def test_g1_servo_gains_scale_with_its_weight_and_leg() -> None:

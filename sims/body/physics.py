@@ -15,7 +15,7 @@ is measured against this reference.
 
 The verdict records the first pedestrian contact (``standing_at_contact``,
 ``plan_at_rest_at_contact``). The body fell when its base drops below ``fall_height_m``, its
-torso tilts past ``max_tilt_rad`` or a robot geom other than the soles touches the floor; it
+base tilts past ``max_tilt_rad`` or a robot geom other than the soles touches the floor; it
 diverged when the state is not finite or explodes. Either ends its walk.
 """
 
@@ -76,7 +76,6 @@ class PhysicsBody:
         self.ground = GroundContacts(self.m, self.mj.floor_geom, self.mj.sole_geoms,
                                      self.mj.robot_geoms)
         self.root = mujoco.mj_name2id(self.m, mujoco.mjtObj.mjOBJ_BODY, desc.root_link)
-        self.torso = mujoco.mj_name2id(self.m, mujoco.mjtObj.mjOBJ_BODY, desc.torso)
         self.sole_bodies = [mujoco.mj_name2id(self.m, mujoco.mjtObj.mjOBJ_BODY, n)
                             for n in (desc.left_sole, desc.right_sole)]
         self.omega = profile.omega
@@ -284,7 +283,7 @@ class PhysicsBody:
             self.balance.measure(d)
         log.com_error.append(math.hypot(com[0] - c_ref[0], com[1] - c_ref[1]))
         base_z = d.qpos[2]
-        tilt = math.acos(min(1.0, max(-1.0, d.xmat[self.torso][8])))
+        tilt = math.acos(min(1.0, max(-1.0, d.xmat[self.root][8])))
         soles, foreign, zmp = self.ground.read(d)
         self._soles_down = soles
         self._zmp_now = zmp
@@ -294,7 +293,7 @@ class PhysicsBody:
         if base_z < s.fall_height_m:
             reason = f"base height {base_z:.2f} m below {s.fall_height_m} m"
         elif tilt > s.max_tilt_rad:
-            reason = (f"torso tilt {math.degrees(tilt):.0f} deg above "
+            reason = (f"base tilt {math.degrees(tilt):.0f} deg above "
                       f"{math.degrees(s.max_tilt_rad):.0f} deg")
         elif foreign:
             reason = "a robot geom other than the soles touched the floor"

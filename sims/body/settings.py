@@ -75,7 +75,7 @@ class FullBodySettings:
     contact_scan_m: float = 1.5
     #: The body fell when its base drops below this height (walking: about 1.0 m) [m] ...
     fall_height_m: float = 0.55
-    #: ... or its torso tilts more than this [rad].
+    #: ... or its base (the root link) tilts more than this [rad].
     max_tilt_rad: float = math.radians(30.0)
     settle_s: float = 0.3  # standing still before the episode's first sample [s]
     #: The state diverged when a joint velocity exceeds this [rad/s or m/s].

@@ -5,9 +5,10 @@ times the seeds ``SEEDS`` (1000 to 1039; the gains were chosen on the crowd-free
 0), each 20 s on the robot's own profile (talos by default), counted with the disagreement
 kinds of ``crowdwalk.sims.study.validate``. With ``full`` the plans keep ``PLAN_MARGIN_M``
 more than sigma0 from people, and the body is checked at sigma0 (``with_plan_margin``);
-``dcm`` and ``none`` plan and are checked at sigma0::
+``dcm`` and ``none`` plan and are checked at sigma0. ``FIRST`` moves the forty seeds to
+``FIRST`` to ``FIRST + 39`` (a robot's report set, apart from the seeds it was tuned on)::
 
-    python -m crowdwalk.sims.study.stabilizers [full,dcm [ROWS.json [ROBOT]]]
+    python -m crowdwalk.sims.study.stabilizers [full,dcm [ROWS.json [ROBOT [FIRST]]]]
 """
 
 from __future__ import annotations
@@ -50,12 +51,12 @@ def run_one(job: tuple[int, int, float, float, int, str, str]) -> dict:
     return row
 
 
-def compare(stabilizers: tuple[str, ...], workers: int = 2,
-            robot_name: str = "talos") -> tuple[str, list[dict]]:
+def compare(stabilizers: tuple[str, ...], workers: int = 2, robot_name: str = "talos",
+            seeds: range = SEEDS) -> tuple[str, list[dict]]:
     """Markdown (``table``) and the rows of the episodes of every stabiliser."""
     robot(robot_name)  # an unknown name fails here, before any episode
     jobs = [(*cell, seed, s, robot_name) for s in stabilizers for cell in CELLS
-            for seed in SEEDS]
+            for seed in seeds]
     with local_executor(workers) as pool:
         rows = list(pool.map(run_one, jobs))
     return table(rows, stabilizers), rows
@@ -78,10 +79,29 @@ def table(rows: list[dict], stabilizers: tuple[str, ...]) -> str:
     return "\n".join(lines)
 
 
+def disagreements(rows: list[dict]) -> str:
+    """Markdown: every disagreeing episode, its cell and seed, kind, and how it ended [s]."""
+    lines = ["| stabiliser | M | Z | uncertainty | seed | kind | reduced collision | "
+             "contact | fall | fall reason |", "|" + " --- |" * 10]
+    for r in rows:
+        if r["kind"] is None:
+            continue
+        cells = [r["stabilizer"], r["M"], r["Z"], f"{r['pos_unc']} / {r['vel_unc']}", r["seed"],
+                 r["kind"], *(("-" if r[k] is None else f"{r[k]:.2f}") for k in
+                              ("collision_time", "pedestrian_contact_time", "fall_time")),
+                 r["fall_reason"] or "-"]
+        lines.append("| " + " | ".join(map(str, cells)) + " |")
+    return "\n".join(lines)
+
+
 if __name__ == "__main__":
     names = tuple(sys.argv[1].split(",")) if len(sys.argv) > 1 else ("full", "dcm")
-    text, rows = compare(names, robot_name=sys.argv[3] if len(sys.argv) > 3 else "talos")
+    first = int(sys.argv[4]) if len(sys.argv) > 4 else SEEDS.start
+    text, rows = compare(names, robot_name=sys.argv[3] if len(sys.argv) > 3 else "talos",
+                         seeds=range(first, first + len(SEEDS)))
     if len(sys.argv) > 2:  # the rows as JSON
         with open(sys.argv[2], "w") as f:
             json.dump(rows, f, default=str)
     print(text)
+    print()
+    print(disagreements(rows))

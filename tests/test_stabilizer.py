@@ -111,7 +111,7 @@ def test_foot_damping_turns_the_toe_down_under_a_cop_behind_its_target():
     pitch offset grows (toe down) at A_cop times the torque error; pressing too far out
     (tau_x < 0 on the left sole) rolls it: the offsets follow the signs derived in the
     module."""
-    stab = _stabilizer(cop_admittance=0.01, force_difference_admittance=0.0)
+    stab = _stabilizer(foot_damping_rate=300.0, force_difference_admittance=0.0)
     wrench = np.zeros((2, 6))
     wrench[0, 2] = 880.0
     wrench[0, 4] = 0.03 * 880.0  # CoP at x = -3 cm
@@ -127,7 +127,7 @@ def test_foot_damping_turns_the_toe_down_under_a_cop_behind_its_target():
 def test_the_less_loaded_sole_is_pushed_down():
     """Double support, the ZMP wanted in the middle but the left sole carrying 200 N less:
     the left sole's target goes down, the right one up, by as much."""
-    stab = _stabilizer(cop_admittance=0.0)
+    stab = _stabilizer(foot_damping_rate=0.0)
     wrench = np.zeros((2, 6))
     wrench[:, 2] = 340.0, 540.0
     out = stab.command(np.zeros(2), np.zeros(2), np.zeros(2), np.array([0.0, 0.0, 0.87]),
@@ -140,8 +140,10 @@ def test_the_less_loaded_sole_is_pushed_down():
 def test_gains_are_checked():
     with pytest.raises(ValueError, match="dcm_time_constant_s"):
         StabilizerGains(dcm_time_constant_s=0.0)
-    with pytest.raises(ValueError, match="cop_admittance"):
-        StabilizerGains(cop_admittance=-1.0)
+    with pytest.raises(ValueError, match="foot_damping_rate"):
+        StabilizerGains(foot_damping_rate=-1.0)
+    with pytest.raises(ValueError, match="ankle_stiffness"):
+        FullStabilizer(3.36, (0.21, 0.13), 0.005, ankle_stiffness=0.0)
 
 
 def test_a_reanchored_sole_starts_its_swing_where_it_is_and_lands_straight():
@@ -207,3 +209,11 @@ def test_a_plan_margin_plans_farther_and_checks_the_body_at_sigma0():
     assert body.sigma0_m == pytest.approx(config.settings.min_distance_m)
     with pytest.raises(ValueError, match="plan_margin_m"):
         FullBodySettings(plan_margin_m=-0.01)
+
+
+def test_foot_damping_is_one_loop_rate_over_the_ankle_stiffness():
+    """The ankle admittance is the loop rate over the ankle servo's kp: Talos's 3e4 N m/rad
+    ankles get 0.002 rad/(s N m), G1's 9,500 three times as much."""
+    assert _stabilizer().cop_admittance == 0.002
+    g1 = FullStabilizer(3.92, (0.17, 0.06), 0.005, ankle_stiffness=9500.0)
+    assert g1.cop_admittance * 9500.0 == pytest.approx(StabilizerGains().foot_damping_rate)

@@ -44,6 +44,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pinocchio as pin
 
+from crowdwalk.models.scale import leg_length_m
 from crowdwalk.planner.lipm import transitions
 from crowdwalk.planner.params import require
 from crowdwalk.planner.plan import PlanPreview
@@ -103,6 +104,8 @@ class DynamicsFilter:
                                  replace(tracker.ik.settings, dt_s=s.tick_s))
         self.data = self.ik.data
         self.mass = robot.mass_kg
+        #: A rollout's multibody ZMP error beyond this is no body's motion [m].
+        self.max_residual_m = leg_length_m(robot)
         self.omega = w = tracker.omega
         self.height_m = tracker.profile.com_height_m
         per_sample = round(sample_s / s.tick_s)
@@ -184,7 +187,11 @@ class DynamicsFilter:
 
         A rollout whose IK fails (a plan the shadow body cannot follow, which the body's own
         IK then reports) keeps the correction found so far, which reaches ``horizon_s``
-        ahead, and restarts the shadow body from the IK's configuration ``q_body (nq,)``.
+        ahead, and restarts the shadow body from the IK's configuration ``q_body (nq,)``. So
+        does a rollout whose multibody ZMP error passes the robot's leg length: no walking
+        motion's does (on Talos it stays within 15 cm), while a shadow body left standing for
+        seconds in a wide lateral lean can drift into a growing internal motion of its own
+        at the coarse rollout tick, its CoM on target and its angular momentum growing.
         """
         w0 = time.perf_counter()
         # The plan's samples the rollout reaches, each read once.
@@ -203,6 +210,11 @@ class DynamicsFilter:
             self.wall_s += time.perf_counter() - w0
             return
         residual = self._momentum_zmp(com, momentum)  # at rollout nodes 1..n-1
+        if not np.all(np.abs(residual) < self.max_residual_m):
+            self.q = q_body.copy()
+            self.failed_rollouts += 1
+            self.wall_s += time.perf_counter() - w0
+            return
         inner = times[2:-1]
         # The errors behind (the nodes the rollout's body went through) and ahead.
         past = [(tp, e) for tp, e in self._past if tp < inner[0] - 1e-9]

@@ -27,6 +27,7 @@ from crowdwalk.models.description import RobotDescription
 from crowdwalk.models.mapping import JointMap
 from crowdwalk.models.mujoco_model import MujocoRobot
 from crowdwalk.models.pinocchio_model import PinocchioRobot
+from crowdwalk.models.scale import GRAVITY_MPS2, two_figures
 from crowdwalk.sims.body.sensing import Sensors
 from crowdwalk.wbc.estimation import FloatingBaseEstimator
 from crowdwalk.wbc.stabilizer.full import FullStabilizer, StabilizerGains
@@ -39,8 +40,14 @@ class BalanceLoop:
                  gains: StabilizerGains) -> None:
         self.gains = gains
         self.sensors = Sensors(mj, jmap)
-        self.estimator = FloatingBaseEstimator(robot, q0, gains.contact_force_n, dt_s)
-        self.stabilizer = FullStabilizer(omega, desc.sole_size_m, dt_s, gains)
+        #: A sole carries weight above this vertical force [N].
+        self.contact_force_n = two_figures(gains.contact_weight_share * robot.mass_kg
+                                           * GRAVITY_MPS2)
+        self.estimator = FloatingBaseEstimator(robot, q0, self.contact_force_n, dt_s)
+        ankle = mj.actuator_of_joint[mj.joint_names.index(desc.ankle_joints[0][0])]
+        self.stabilizer = FullStabilizer(omega, desc.sole_size_m, dt_s, gains,
+                                         ankle_stiffness=float(mj.model.actuator_gainprm[ankle, 0]),
+                                         contact_force_n=self.contact_force_n)
         model = robot.model
         self._ankles = np.array([model.joints[model.getJointId(n)].idx_q
                                  for side in desc.ankle_joints for n in side])
@@ -92,7 +99,7 @@ class BalanceLoop:
         if last is None:
             return
         fz = self.wrench[:, 2]
-        loaded = [k for k in (0, 1) if fz[k] > self.gains.contact_force_n and self._planned[k]]
+        loaded = [k for k in (0, 1) if fz[k] > self.contact_force_n and self._planned[k]]
         if not loaded:
             return
         ref = max(loaded, key=lambda k: fz[k])

@@ -12,7 +12,10 @@ Every IK tick, from the reference (CoM ``c_ref``, DCM ``xi_ref`` and ZMP ``p_ref
    ``theta' = A_cop (tau_measured - tau_desired) - theta / T_leak`` [rad/s], the torques
    about the sole frame from its force/torque sensor and from the desired CoP at the measured
    vertical force. A CoP behind its target turns the toe down, one inside turns the sole
-   outwards, until the sole presses where it should; the soles stay flat.
+   outwards, until the sole presses where it should; the soles stay flat. A position servo of
+   stiffness ``k`` [N m/rad] turns a target offset into about ``k theta`` of torque, so the
+   loop's rate is ``A_cop k``: the gain is that rate (``foot_damping_rate``), and
+   ``A_cop = rate / k`` with the ankle servos' ``k``, the same loop on any robot.
 4. Vertical foot-force difference control in double support: the soles' heights part by
    ``dz' = -K_fz ((f_l - f_r)_des - (f_l - f_r)) - dz / T_leak`` [m/s], left raised by
    ``dz / 2`` and right lowered by as much.
@@ -46,8 +49,10 @@ class StabilizerGains:
     dcm: DcmFeedback = field(default_factory=lambda: DcmFeedback(gain=0.2))
     #: Desired CoPs stay this fraction of the sole's half sizes inside its edges [-].
     cop_margin: float = 0.15
-    #: Ankle rate per N m of sole torque error [rad/(s N m)].
-    cop_admittance: float = 0.002
+    #: Foot damping's loop rate ``A_cop k`` [1/s]: the ankle rate per N m of sole torque
+    #: error [rad/(s N m)] times the ankle servo's stiffness [N m/rad] (on Talos's 3e4
+    #: N m/rad ankles 0.002 rad/(s N m)).
+    foot_damping_rate: float = 60.0
     #: Bound on each ankle's offset [rad].
     max_ankle_offset_rad: float = 0.1
     #: Height rate per N of foot-force difference error [m/(s N)].
@@ -60,8 +65,9 @@ class StabilizerGains:
     max_com_offset_m: float = 0.03
     #: Every offset relaxes to zero with this time constant when its error vanishes [s].
     leak_time_s: float = 0.5
-    #: A sole carries weight above this vertical force [N].
-    contact_force_n: float = 30.0
+    #: A sole carries weight above this share of the robot's weight [-] (to two significant
+    #: figures: 30 N on Talos, 11 N on G1).
+    contact_weight_share: float = 0.034
     #: The IK's soles on the floor move to where they are measured with this time
     #: constant [s] (the floating base's re-anchoring).
     anchor_time_s: float = 0.3
@@ -71,7 +77,9 @@ class StabilizerGains:
                 self.dcm_time_constant_s)
         require(0 <= self.cop_margin < 1, "cop_margin", "in [0, 1)", self.cop_margin)
         require(self.leak_time_s > 0, "leak_time_s", "> 0 s", self.leak_time_s)
-        for name in ("cop_admittance", "force_difference_admittance", "com_admittance",
+        require(0 < self.contact_weight_share < 1, "contact_weight_share", "in (0, 1)",
+                self.contact_weight_share)
+        for name in ("foot_damping_rate", "force_difference_admittance", "com_admittance",
                      "max_ankle_offset_rad", "max_height_difference_m", "max_com_offset_m"):
             require(getattr(self, name) >= 0, name, ">= 0", getattr(self, name))
 
@@ -91,11 +99,19 @@ class StabilizerCommand:
 
 class FullStabilizer:
     """The full stabiliser for a pendulum of ``omega`` [rad/s] on soles of ``sole_size_m``
-    (length, width) [m]; ``dt_s`` the IK tick [s]."""
+    (length, width) [m], with ankle servos of ``ankle_stiffness`` [N m/rad], a sole loaded
+    above ``contact_force_n`` [N] (``contact_weight_share`` of the weight); ``dt_s`` the IK
+    tick [s]."""
 
     def __init__(self, omega: float, sole_size_m: tuple[float, float], dt_s: float,
-                 gains: StabilizerGains | None = None) -> None:
+                 gains: StabilizerGains | None = None, ankle_stiffness: float = 3e4,
+                 contact_force_n: float = 30.0) -> None:
         self.gains = g = gains or StabilizerGains()
+        require(ankle_stiffness > 0, "ankle_stiffness", "> 0 N m/rad", ankle_stiffness)
+        require(contact_force_n > 0, "contact_force_n", "> 0 N", contact_force_n)
+        self.contact_force_n = contact_force_n
+        #: Ankle rate per N m of sole torque error [rad/(s N m)].
+        self.cop_admittance = g.foot_damping_rate / ankle_stiffness
         self.omega = omega
         self.dt_s = dt_s
         self.half_m = (1 - g.cop_margin) * np.array(sole_size_m) / 2
@@ -118,7 +134,8 @@ class FullStabilizer:
         xi = com[:2] + com_vel[:2] / self.omega
         p_des = p_ref + self.dcm_gain * (xi - xi_ref)
         fz = wrench[:, 2]
-        loaded = tuple(bool(fz[k] > g.contact_force_n and planned_contact[k]) for k in (0, 1))
+        loaded = tuple(bool(fz[k] > self.contact_force_n and planned_contact[k])
+                       for k in (0, 1))
         centres = np.array([world_from_soles[k][0][:2] for k in (0, 1)])
         rotations = np.array([world_from_soles[k][1][:2, :2] for k in (0, 1)])
         if not (loaded[0] or loaded[1]):
@@ -127,7 +144,7 @@ class FullStabilizer:
         out.zmp_desired_m = share @ cops
         # The measured ZMP, from the sensors.
         total = fz[0] + fz[1]
-        if total > g.contact_force_n:
+        if total > self.contact_force_n:
             zmp = np.zeros(2)
             for k in (0, 1):
                 if fz[k] > 0:
@@ -143,8 +160,8 @@ class FullStabilizer:
             if loaded[k]:
                 local = world_from_soles[k][1][:2, :2].T @ (cops[k] - centres[k])
                 tau_x, tau_y = local[1] * fz[k], -local[0] * fz[k]
-                theta[0] += dt * g.cop_admittance * (wrench[k, 4] - tau_y)  # pitch
-                theta[1] += dt * g.cop_admittance * (wrench[k, 3] - tau_x)  # roll
+                theta[0] += dt * self.cop_admittance * (wrench[k, 4] - tau_y)  # pitch
+                theta[1] += dt * self.cop_admittance * (wrench[k, 3] - tau_x)  # roll
             np.clip(theta, -g.max_ankle_offset_rad, g.max_ankle_offset_rad, out=theta)
         # Foot-force difference.
         self._height_difference *= self.leak

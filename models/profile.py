@@ -6,8 +6,8 @@
   0.64 m, knees at 0.94 rad).
 - Foot rectangle for the CoP: the sole boxes less a margin of ``SOLE_MARGIN`` = 19 % of the
   sole's length along x and 23 % of its width along y on each side, to the millimetre (on
-  Talos's 0.21 x 0.13 m soles 4 cm and 3 cm, a 0.13 x 0.07 m rectangle; on G1's
-  0.17 x 0.06 m, 0.105 x 0.032 m), so that the stabiliser keeps some
+  Talos's 0.21 x 0.13 m soles 4 cm and 3 cm, a 0.13 x 0.07 m rectangle), so that the
+  stabiliser keeps some
   authority when the plan's CoP sits on the rectangle's edge: the body's ZMP departs from
   the LIPM's CoP by the swing leg's angular momentum, which the pendulum ignores (in every
   single support of the straight walk the measured ZMP runs from the toe edge of the stance
@@ -16,10 +16,15 @@
   stops planned with the CoP held on an edge; wider ones cost the planner its evasion
   (fewer crowds crossed without a collision). The comparison of 2/1, 3/2, 4/3 and 5/4 cm
   margins that backs 4 cm / 3 cm on Talos is in docs/results/validation.md. Relative
-  margins keep the same share of each sole for the stabiliser on any robot.
-- Terminal CoP box ``TERMINAL_COP_HALF_M``: +-2 cm about the last support's centre, within
-  the foot rectangle, where every plan ends captured (a real body cannot stand on the very
-  edge of its sole).
+  margins keep the same share of each sole for the stabiliser on any robot, and no margin is
+  below ``MIN_SOLE_MARGIN_M`` = 2 cm: the body's DCM error when a plan brakes onto one foot
+  (1 to 3 cm) does not shrink with the sole, and the stabiliser can only correct it with the
+  sole beyond the plan's CoP. Talos's shares give more (4 and 3 cm); G1's 6 cm wide sole
+  keeps a 2 cm wide rectangle (0.105 x 0.02 m).
+- Terminal CoP box ``TERMINAL_COP_SHARE``: 19 % of the sole's half length by 31 % of its half
+  width about the last support's centre (+-2 cm on Talos, +-1.6 x +-0.9 cm on G1), within the
+  foot rectangle, where every plan ends captured (a real body cannot stand on the very edge
+  of its sole).
 - Leg stride (CoM reach, constraint (6)): along x, the horizontal hip-to-ankle distance that
   keeps the leg at 97 % of its length at the walking hip height,
   ``sqrt((0.97 L)^2 - (z_hip - z_ankle)^2)``; along y, the hip's lateral offset plus half of it.
@@ -44,6 +49,7 @@ from crowdwalk.models.posture import LIMIT_MARGIN_RAD, walking_posture
 from crowdwalk.planner.params import RobotProfile, StepRegion
 
 SOLE_MARGIN = (0.19, 0.23)
+MIN_SOLE_MARGIN_M = 0.02
 TERMINAL_COP_SHARE = (0.19, 0.31)
 STRETCH = 0.97
 
@@ -65,8 +71,8 @@ def derived_profile(desc: RobotDescription = TALOS) -> RobotProfile:
     left = data.oMf[robot.left_sole].translation
     right = data.oMf[robot.right_sole].translation
     stance = float(abs(left[1] - right[1]))
-    foot_l, foot_w = (round(size * (1 - 2 * margin), 3)
-                      for size, margin in zip(desc.sole_size_m, SOLE_MARGIN, strict=True))
+    foot_l, foot_w = (round(size - 2 * max(share * size, MIN_SOLE_MARGIN_M), 3)
+                      for size, share in zip(desc.sole_size_m, SOLE_MARGIN, strict=True))
     gap = stance - desc.sole_size_m[1]
     roll = model.joints[model.getJointId(desc.ankle_joints[0][1])].idx_q
     roll_range = min(-model.lowerPositionLimit[roll], model.upperPositionLimit[roll])

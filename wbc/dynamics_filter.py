@@ -191,7 +191,8 @@ class DynamicsFilter:
         does a rollout whose multibody ZMP error passes the robot's leg length: no walking
         motion's does (on Talos it stays within 15 cm), while a shadow body left standing for
         seconds in a wide lateral lean can drift into a growing internal motion of its own
-        at the coarse rollout tick, its CoM on target and its angular momentum growing.
+        at the coarse rollout tick, its CoM on target and its angular momentum growing
+        about 1.4 times a sample.
         """
         w0 = time.perf_counter()
         # The plan's samples the rollout reaches, each read once.

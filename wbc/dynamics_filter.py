@@ -206,15 +206,11 @@ class DynamicsFilter:
         try:
             com, momentum = self._rollout(samples, times, plan_com + dc_prev + offset_m)
         except IkError:
-            self.q = q_body.copy()
-            self.failed_rollouts += 1
-            self.wall_s += time.perf_counter() - w0
+            self._restart(q_body, w0)
             return
         residual = self._momentum_zmp(com, momentum)  # at rollout nodes 1..n-1
         if not np.all(np.abs(residual) < self.max_residual_m):
-            self.q = q_body.copy()
-            self.failed_rollouts += 1
-            self.wall_s += time.perf_counter() - w0
+            self._restart(q_body, w0)
             return
         inner = times[2:-1]
         # The errors behind (the nodes the rollout's body went through) and ahead.
@@ -227,6 +223,13 @@ class DynamicsFilter:
         for k in range(min(self.per_sample, inner.size)):
             self._past.append((float(inner[k]), residual[k].copy()))
         self.wall_s += time.perf_counter() - w0
+
+    def _restart(self, q_body: np.ndarray, started_s: float) -> None:
+        """A failed rollout: the correction stays, the shadow body restarts from the IK's
+        configuration ``q_body (nq,)``; ``started_s`` is the update's start (wall clock)."""
+        self.q = q_body.copy()
+        self.failed_rollouts += 1
+        self.wall_s += time.perf_counter() - started_s
 
     def _plan_nodes(self, t_s: float, samples: list):
         """Node times ``(n + 2,)``, node ``i`` at ``t_s + (i - 1) tick``, and the plan's CoM

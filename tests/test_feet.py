@@ -57,6 +57,38 @@ def test_a_plan_that_ends_on_one_support_sets_the_other_foot_down_beside_it() ->
     assert f.left_contact and f.right_contact
 
 
+@pytest.mark.parametrize("set_down_s", [SET_DOWN_S, float("inf")])
+def test_a_set_down_foot_moved_on_the_floor_swings_on_from_where_it_stands(
+        set_down_s: float) -> None:
+    """A foot set down at a stop and then re-anchored (moved to where it is measured) stays
+    there, and when the plan walks on within the same support, towards a footstep at a later
+    touch-down, it lifts off from there, now: it never slides along the floor."""
+    feet = FootScheduler(np.array([*LEFT_START, 0.0]), np.array([*STANCE, 0.0]), WIDTH,
+                         set_down_s=set_down_s)
+    stop = SupportPhase(RIGHT, STANCE, LIFTOFF, TOUCHDOWN, None)
+    landed = min(TOUCHDOWN, LIFTOFF + set_down_s)
+    shift = np.array([2e-5, -3e-5])  # the re-anchoring, per tick while standing [m]
+    for t in _ticks(0.0, 3.0):
+        f = feet.targets(t, stop)
+        if t > landed + 0.1:
+            assert f.left_contact
+            feet.shift(LEFT, shift, 0.0)
+            np.testing.assert_allclose(feet.targets(t, stop).left_m[:2], f.left_m[:2] + shift,
+                                       atol=1e-12)
+    prev = feet.targets(3.0, stop).left_m
+    assert np.linalg.norm(prev[:2] - (STANCE[0], STANCE[1] + WIDTH)) > 0.01  # it moved
+    walk_on = SupportPhase(RIGHT, STANCE, LIFTOFF, 3.8, (0.4, 0.085))
+    heights = []
+    for t in _ticks(3.0, 3.8):
+        f = feet.targets(t, walk_on)
+        assert np.linalg.norm(f.left_m[:2] - prev[:2]) < 0.01  # [m] a tick, no jump
+        heights.append(f.left_m[2])
+        prev = f.left_m
+    np.testing.assert_allclose(f.left_m, [0.4, 0.085, 0.0], atol=1e-12)
+    assert f.left_contact
+    assert heights[0] < 1e-3 and max(heights) == pytest.approx(APEX_M, abs=2e-3)
+
+
 def test_a_set_down_that_is_not_positive_is_refused() -> None:
     with pytest.raises(ValueError, match=r"^set_down_s: expected > 0 s, received 0.0$"):
         FootScheduler(np.zeros(3), np.zeros(3), WIDTH, set_down_s=0.0)

@@ -105,8 +105,15 @@ class FootScheduler:
             positions[other] = np.array([*(self.contact[other] + off[other]), 0.0])
         else:
             key = (other, phase.liftoff_s)
-            if self._swing_key != key:
-                self.swing = SwingTrajectory(phase.liftoff_s, touchdown,
+            sw = self.swing
+            # A foot set down at the end of its swing (a plan stopping on one support) that
+            # the plan, walking on, sends to a footstep at a later touch-down lifts off again
+            # from where it stands, now.
+            relaunch = (sw is not None and self._swing_key == key
+                        and t_s >= sw.touchdown_s - 1e-9
+                        and touchdown > sw.touchdown_s + 1e-9)
+            if self._swing_key != key or relaunch:
+                self.swing = SwingTrajectory(t_s if relaunch else phase.liftoff_s, touchdown,
                                              self.contact[other] + off[other], target,
                                              order=self.swing_order)
                 self._swing_key = key
@@ -115,10 +122,12 @@ class FootScheduler:
                 yaw[other] = 0.0
             else:
                 self.swing.retarget(t_s, target)
-            positions[other] = self.swing.position(t_s)
             if t_s >= self.swing.touchdown_s - 1e-9:
+                # Landed: on the floor, where its re-anchoring moves it as any sole down.
                 self.contact[other] = target.copy()
+                positions[other] = np.array([*(target + off[other]), 0.0])
             else:
+                positions[other] = self.swing.position(t_s)
                 in_contact[other] = False
                 sw = self.swing
                 yaws[other] = self._swing_yaw * (sw.touchdown_s - t_s) / (

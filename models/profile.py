@@ -17,14 +17,16 @@
   (fewer crowds crossed without a collision). The comparison of 2/1, 3/2, 4/3 and 5/4 cm
   margins that backs 4 cm / 3 cm on Talos is in docs/results/validation.md. Relative
   margins keep the same share of each sole for the stabiliser on any robot, and no margin is
-  below ``MIN_SOLE_MARGIN_M`` = 2 cm: the body's DCM error when a plan brakes onto one foot
-  (1 to 3 cm) does not shrink with the sole, and the stabiliser can only correct it with the
-  sole beyond the plan's CoP. Talos's shares give more (4 and 3 cm); G1's 6 cm wide sole
-  keeps a 2 cm wide rectangle (0.105 x 0.02 m).
+  below ``MIN_SOLE_MARGIN_M`` = 2.5 cm: the body's DCM error when a plan brakes onto one
+  foot (1 to 3 cm) does not shrink with the sole, and the stabiliser can only correct it with
+  the sole beyond the plan's CoP. Talos's shares give more (4 and 3 cm); G1's 6 cm wide sole
+  keeps a 1 cm wide rectangle (0.105 x 0.01 m).
 - Terminal CoP box ``TERMINAL_COP_SHARE``: 19 % of the sole's half length by 31 % of its half
-  width about the last support's centre (+-2 cm on Talos, +-1.6 x +-0.9 cm on G1), within the
-  foot rectangle, where every plan ends captured (a real body cannot stand on the very edge
-  of its sole).
+  width about the last support's centre, within the foot rectangle, where every plan ends
+  captured (a real body cannot stand on the very edge of its sole), and never closer than
+  ``TERMINAL_RESERVE_M`` = 3 cm to the sole's edge: a body that stops on one foot stands
+  there, and the same DCM error of up to 3 cm must fit on the sole beyond it (+-2 cm on
+  Talos, whose 13 cm wide sole leaves 4.5 cm; +-1.6 x 0 cm on G1, on its centre line).
 - Leg stride (CoM reach, constraint (6)): along x, the horizontal hip-to-ankle distance that
   keeps the leg at 97 % of its length at the walking hip height,
   ``sqrt((0.97 L)^2 - (z_hip - z_ankle)^2)``; along y, the hip's lateral offset plus half of it.
@@ -49,8 +51,9 @@ from crowdwalk.models.posture import LIMIT_MARGIN_RAD, walking_posture
 from crowdwalk.planner.params import RobotProfile, StepRegion
 
 SOLE_MARGIN = (0.19, 0.23)
-MIN_SOLE_MARGIN_M = 0.02
+MIN_SOLE_MARGIN_M = 0.025
 TERMINAL_COP_SHARE = (0.19, 0.31)
+TERMINAL_RESERVE_M = 0.03
 STRETCH = 0.97
 
 
@@ -85,7 +88,9 @@ def derived_profile(desc: RobotDescription = TALOS) -> RobotProfile:
                         leg_stride_m=(round(stride_x, 3), round(stride_y, 3)),
                         step_region=region,
                         terminal_cop_half_m=tuple(
-                            round(share * size / 2, 3) for share, size in
+                            round(max(0.0, min(share * size / 2, size / 2 - TERMINAL_RESERVE_M)),
+                                  3)
+                            for share, size in
                             zip(TERMINAL_COP_SHARE, desc.sole_size_m, strict=True)))
 
 

@@ -186,14 +186,15 @@ def test_the_talos_profile_and_servo_gains_are_those_of_the_study() -> None:
 
 
 def test_g1_profile_fits_its_narrow_soles_and_ankle_roll_range() -> None:
-    """G1's CoP rectangle keeps the 2 cm margin floor across its narrow sole, its terminal
-    CoP box is the same share of its sole as Talos's, and its widest step is set by its ankle
-    roll range (0.26 rad against Talos's 0.52), below stance plus half a
+    """G1's CoP rectangle keeps the 2.5 cm margin floor across its narrow sole, its terminal
+    CoP box is the same share of its sole as Talos's along x and leaves 3 cm of sole on
+    either side along y (none of its 6 cm width is left to the box), and its widest step is
+    set by its ankle roll range (0.26 rad against Talos's 0.52), below stance plus half a
     stride."""
     prof = g1_profile()
-    assert prof.foot_width_m == 0.02  # the 2 cm margin floor, above 23 % of its 6 cm
+    assert prof.foot_width_m == 0.01  # the 2.5 cm margin floor, above 23 % of its 6 cm
     assert prof.foot_length_m == 0.105  # 19 % of 17 cm
-    assert prof.terminal_cop_half_m == (0.016, 0.009)
+    assert prof.terminal_cop_half_m == (0.016, 0.0)
     region = prof.step_region
     assert region.max_width_m == 0.233
     assert region.max_width_m < prof.min_step_width_m + prof.leg_stride_m[0] / 2

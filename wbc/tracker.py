@@ -122,12 +122,12 @@ class FootScheduler:
                 yaw[other] = 0.0
             else:
                 self.swing.retarget(t_s, target)
+            positions[other] = self.swing.position(t_s)
             if t_s >= self.swing.touchdown_s - 1e-9:
                 # Landed: on the floor, where its re-anchoring moves it as any sole down.
                 self.contact[other] = target.copy()
-                positions[other] = np.array([*(target + off[other]), 0.0])
+                positions[other][:2] += off[other]
             else:
-                positions[other] = self.swing.position(t_s)
                 in_contact[other] = False
                 sw = self.swing
                 yaws[other] = self._swing_yaw * (sw.touchdown_s - t_s) / (

@@ -56,7 +56,9 @@ class FootScheduler:
     kept while it stays down. A swing starts from there and ends on the plan's next
     footstep, parallel to the walking direction (its yaw goes to zero over the swing), its
     height a bump of order ``swing_order`` (``crowdwalk.wbc.swing``). A plan that ends on
-    one support sets the free foot down ``set_down_s`` [s] after lift-off at the latest.
+    one support sets the free foot down ``set_down_s`` [s] after lift-off at the latest; that
+    foot is then on the floor, re-anchored like any sole down, and when the plan walks on
+    within the same support it lifts off again from where it stands.
     """
 
     def __init__(self, left_m: np.ndarray, right_m: np.ndarray, stance_width_m: float,

@@ -123,15 +123,15 @@ class FootScheduler:
                 off[other][:] = 0.0
                 yaw[other] = 0.0
             else:
-                self.swing.retarget(t_s, target)
-            positions[other] = self.swing.position(t_s)
-            if t_s >= self.swing.touchdown_s - 1e-9:
+                sw.retarget(t_s, target)
+            sw = self.swing
+            positions[other] = sw.position(t_s)
+            if t_s >= sw.touchdown_s - 1e-9:
                 # Landed: on the floor, where its re-anchoring moves it as any sole down.
                 self.contact[other] = target.copy()
                 positions[other][:2] += off[other]
             else:
                 in_contact[other] = False
-                sw = self.swing
                 yaws[other] = self._swing_yaw * (sw.touchdown_s - t_s) / (
                     sw.touchdown_s - sw.liftoff_s)
         return FootTargets(positions[LEFT], positions[RIGHT], in_contact[LEFT],

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import collections
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from crowdwalk.models.profile import talos_profile
 from crowdwalk.planner import Navigator, WalkingMpc
 from crowdwalk.planner.params import MpcSettings, profile
 from crowdwalk.wbc.dynamics_filter import (
@@ -14,6 +17,8 @@ from crowdwalk.wbc.dynamics_filter import (
     DynamicsFilterSettings,
     cancelling_shift,
 )
+from crowdwalk.wbc.ik import IkError
+from crowdwalk.wbc.tracker import WholeBodyTracker
 
 OMEGA = 3.36
 
@@ -107,3 +112,90 @@ def test_an_update_hands_over_continuously(t_u, seed):
                                    atol=1e-6)
     t_end = t_u + f._blend_s + 1e-9
     np.testing.assert_allclose(f.correction(t_end)[0], f._latest(t_end)[0], atol=1e-12)
+
+
+@settings(max_examples=20, deadline=None, derandomize=True)
+@given(t_rest=st.floats(0.2, 1.5), seed=st.integers(0, 10**6))
+def test_standing_still_hands_the_correction_over_to_zero(t_rest, seed):
+    """An update at ``t_rest`` after the body has stood still (the plan over, both soles
+    down) for ``horizon_s``, following one of a random smooth curve:
+    the correction is continuous there, exactly zero from ``handover_s`` on, the residuals
+    behind are dropped and the shadow body stands on the configuration it was given; no
+    rollout is made (the preview is never read)."""
+    rng = np.random.default_rng(seed)
+    f = object.__new__(DynamicsFilter)
+    f.settings = DynamicsFilterSettings()
+    f.n = round(f.settings.horizon_s / f.settings.tick_s)
+    f._blend_s = f.settings.handover_s
+    f._blend_t, f._blend_d, f._blend_v = -np.inf, np.zeros(2), np.zeros(2)
+    f._past = collections.deque([(0.1, np.ones(2))], maxlen=f.n)
+    f.wall_s = 0.0
+    f.q = np.zeros(3)
+    f._still_since = t_rest - f.settings.horizon_s
+    times = np.linspace(0.0, 2.0, 81)
+    f._times = np.empty(0)
+    f._install(0.0, times, *_curve(rng, times))
+    before = f.correction(t_rest)
+    q_body = rng.normal(size=3)
+    f.update(t_rest, None, np.zeros(2), q_body, standing_still=True)
+    after = f.correction(t_rest)
+    np.testing.assert_allclose(after[0], before[0], atol=1e-12)
+    np.testing.assert_allclose(after[1], before[1], atol=1e-12)
+    assert np.abs(before[0]).max() > 1e-4  # there was a correction to hand over
+    for t in t_rest + f._blend_s + np.array([1e-9, 0.3, 5.0]):
+        assert np.all(f.correction(t)[0] == 0.0) and np.all(f.correction(t)[1] == 0.0)
+    np.testing.assert_array_equal(f.q, q_body)
+    assert f.q is not q_body and not f._past
+
+
+def _walking_filter(robot, q_walk):
+    """A filter on Talos's tracker after one update along a plan walking at 0.5 m/s, and
+    that plan's navigator."""
+    prof = talos_profile()
+    nav = Navigator(WalkingMpc(prof, MpcSettings()), period=16)
+    nav.replan(0, np.zeros((2, 3)), np.array([0.5, 0.0]), None)
+    tracker = WholeBodyTracker(robot, prof, q_walk)
+    f = DynamicsFilter(tracker, nav.mpc.settings.sample_s)
+    for k in range(10):  # into the walk, the first footstep's swing under way
+        f.update(k * 0.1, nav.preview(), np.zeros(2), tracker.q0)
+        nav.advance()
+    return f, nav, tracker
+
+
+def test_a_failed_rollout_hands_the_correction_over_to_zero(robot, q_walk, monkeypatch):
+    """A rollout whose IK fails: the correction built so far (centimetres along a walk) is
+    handed over to zero, continuously, the residuals behind are dropped and the shadow body
+    restarts from the IK's configuration."""
+    f, nav, tracker = _walking_filter(robot, q_walk)
+    t = 1.0
+    before = f.correction(t)
+    assert np.abs(before[0]).max() > 1e-3
+    assert len(f._past) > 0
+
+    def fails(*args):
+        raise IkError("shadow body lost")
+
+    monkeypatch.setattr(f, "_rollout", fails)
+    q_body = tracker.q0 + 0.01
+    f.update(t, nav.preview(), np.zeros(2), q_body)
+    assert f.failed_rollouts == 1
+    np.testing.assert_allclose(f.correction(t)[0], before[0], atol=1e-12)
+    np.testing.assert_array_equal(f.correction(t + f.settings.handover_s + 1e-9)[0], 0.0)
+    np.testing.assert_array_equal(f.q, q_body)
+    assert not f._past
+
+
+def test_rollouts_stop_once_the_body_has_stood_still_over_the_horizon(robot, q_walk,
+                                                                      monkeypatch):
+    """Standing still, the filter rolls out until ``horizon_s`` has passed, then no more;
+    walking again, it rolls out at once."""
+    f, nav, tracker = _walking_filter(robot, q_walk)
+    calls = []
+    real = f._rollout
+    monkeypatch.setattr(f, "_rollout", lambda *a: calls.append(1) or real(*a))
+    updates = round(f.settings.horizon_s / 0.1)
+    for k in range(updates + 5):
+        f.update(1.0 + 0.1 * k, nav.preview(), np.zeros(2), tracker.q0, standing_still=True)
+    assert len(calls) == updates
+    f.update(1.0 + 0.1 * (updates + 5), nav.preview(), np.zeros(2), tracker.q0)
+    assert len(calls) == updates + 1

@@ -4,6 +4,7 @@ proxsuite's, with the KKT conditions of the box QP checked on both."""
 import numpy as np
 import pinocchio as pin
 import proxsuite
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -141,3 +142,32 @@ def test_polished_answers_do_not_depend_on_memory_alignment(robot, q_walk, seed:
         np.testing.assert_allclose(v, raw, atol=1e-6 * max(1.0, np.abs(raw).max()))
         polished.add(v.tobytes())
     assert len(polished) == 1
+
+
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), gain=st.floats(0.1, 1.0))
+def test_a_tick_covers_the_limit_gain_share_of_the_distance_to_a_limit(robot, q_walk, seed,
+                                                                       gain) -> None:
+    """Each joint's bounds are its velocity limit or ``limit_gain`` times its distance to a
+    position limit per tick, whichever is tighter; the solved tick keeps every joint inside
+    its limits by at least ``1 - limit_gain`` of the distance it had."""
+    rng = np.random.default_rng(seed)
+    q, com, feet = _perturbed(robot, q_walk, rng)
+    m = robot.model
+    dt = 0.025
+    ik = _ik(robot, q_walk, com, feet, dt_s=dt, limit_gain=gain)
+    qp = ik.assemble(q)
+    joints, lo, hi = q[7:], m.lowerPositionLimit[7:], m.upperPositionLimit[7:]
+    vmax = ik.settings.velocity_margin * m.velocityLimit[6:]
+    np.testing.assert_allclose(qp.hi[6:], np.minimum(vmax, gain * (hi - joints) / dt))
+    np.testing.assert_allclose(qp.lo[6:], np.maximum(-vmax, gain * (lo - joints) / dt))
+    after = pin.integrate(m, q, ik.velocity(q) * dt)[7:]
+    slack = 1e-9 + 1e-6 * (hi - lo)
+    assert np.all(hi - after >= (1 - gain) * (hi - joints) - slack)
+    assert np.all(after - lo >= (1 - gain) * (joints - lo) - slack)
+
+
+def test_limit_gain_is_checked() -> None:
+    for bad in (0.0, 1.5):
+        with pytest.raises(ValueError, match="limit_gain"):
+            IkSettings(limit_gain=bad)

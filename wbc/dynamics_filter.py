@@ -69,6 +69,13 @@ class DynamicsFilterSettings:
     #: this time, and it enters the DCM reference: over one sample (0.1 s) it makes the
     #: open-loop ``dcm`` body with this filter fall on the crowd-free walk.
     handover_s: float = 0.2
+    #: The rollout IK's share of the distance to a joint limit per tick
+    #: (``IkSettings.limit_gain``). A joint that stops dead on its limit within one coarse
+    #: tick steps its velocity, and the rollout reads the momentum rate of that step as a
+    #: ZMP error of tens of centimetres over the tick (on G1 at the ankle's pitch limit, in
+    #: the long first step from a stop), which the kernel turns into centimetres of
+    #: correction; halving the distance per tick spreads the stop over several ticks.
+    limit_gain: float = 0.5
 
     def __post_init__(self) -> None:
         require(0 < self.tick_s <= 0.05, "dynamics filter tick_s", "in (0, 0.05] s",
@@ -78,6 +85,8 @@ class DynamicsFilterSettings:
         require(self.max_shift_m > 0, "dynamics filter max_shift_m", "> 0 m",
                 self.max_shift_m)
         require(self.handover_s > 0, "dynamics filter handover_s", "> 0 s", self.handover_s)
+        require(0 < self.limit_gain <= 1, "dynamics filter limit_gain", "in (0, 1]",
+                self.limit_gain)
 
 
 def cancelling_shift(times_s: np.ndarray, error_times_s: np.ndarray, error_m: np.ndarray,
@@ -101,7 +110,8 @@ class DynamicsFilter:
         robot = tracker.robot
         self.model = robot.model
         self.ik = DifferentialIk(robot, tracker.ik.posture.q_ref,
-                                 replace(tracker.ik.settings, dt_s=s.tick_s))
+                                 replace(tracker.ik.settings, dt_s=s.tick_s,
+                                         limit_gain=s.limit_gain))
         self.data = self.ik.data
         self.mass = robot.mass_kg
         #: A rollout's multibody ZMP error beyond this is no body's motion [m].
@@ -131,6 +141,7 @@ class DynamicsFilter:
         self._blend_t = -math.inf
         self._blend_d = np.zeros(2)
         self._blend_v = np.zeros(2)
+        self._still_since = math.inf  # since when the body has stood still [s]
 
     # -- the correction at any time --------------------------------------------------------
     def correction(self, t_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -181,20 +192,34 @@ class DynamicsFilter:
 
     # -- one update per MPC sample ---------------------------------------------------------
     def update(self, t_s: float, preview: PlanPreview, offset_m: np.ndarray,
-               q_body: np.ndarray) -> None:
+               q_body: np.ndarray, standing_still: bool = False) -> None:
         """Roll out from ``t_s`` along ``preview`` (the CoM shifted by the standing
         ``offset_m (2,)`` as well) and update the correction.
 
         A rollout whose IK fails (a plan the shadow body cannot follow, which the body's own
-        IK then reports) keeps the correction found so far, which reaches ``horizon_s``
-        ahead, and restarts the shadow body from the IK's configuration ``q_body (nq,)``. So
-        does a rollout whose multibody ZMP error passes the robot's leg length: no walking
-        motion's does (on Talos it stays within 15 cm), while a shadow body left standing for
-        seconds in a wide lateral lean can drift into a growing internal motion of its own
-        at the coarse rollout tick, its CoM on target and its angular momentum growing
-        about 1.4 times a sample.
+        IK then reports), or whose multibody ZMP error passes the robot's leg length (no
+        walking motion's does: on Talos it stays within 15 cm), is not the body's motion,
+        and neither were the residuals that led into it, which are already building the
+        correction: the correction is handed over to zero, the residuals behind are dropped
+        and the shadow body restarts from the IK's configuration ``q_body (nq,)``.
+
+        A body that has stood still (``standing_still``: the plan over, both soles down) for
+        ``horizon_s``, the kernel's reach, makes no motion beyond its CoM settling onto the
+        plan's CoP, and the residuals behind are of that stillness: there is nothing to
+        cancel. No rollout is made; the correction, about zero by then, is handed over to
+        zero, and the shadow body stands on ``q_body``, from which it starts when a new plan
+        walks on. A shadow body left to follow a still plan at the coarse rollout tick for
+        seconds can otherwise drift into a growing motion of its own, whose residuals build
+        centimetres of correction before they pass the bound.
         """
         w0 = time.perf_counter()
+        if not standing_still:
+            self._still_since = math.inf
+        elif self._still_since == math.inf:
+            self._still_since = t_s
+        if t_s - self._still_since >= self.settings.horizon_s - 1e-9:
+            self._rest(t_s, q_body, w0)
+            return
         # The plan's samples the rollout reaches, each read once.
         samples = [preview.sample(j) for j in range(-(-self.n // self.per_sample))]
         times, plan_com = self._plan_nodes(t_s, samples)
@@ -206,11 +231,11 @@ class DynamicsFilter:
         try:
             com, momentum = self._rollout(samples, times, plan_com + dc_prev + offset_m)
         except IkError:
-            self._restart(q_body, w0)
+            self._restart(t_s, q_body, w0)
             return
         residual = self._momentum_zmp(com, momentum)  # at rollout nodes 1..n-1
         if not np.all(np.abs(residual) < self.max_residual_m):
-            self._restart(q_body, w0)
+            self._restart(t_s, q_body, w0)
             return
         inner = times[2:-1]
         # The errors behind (the nodes the rollout's body went through) and ahead.
@@ -224,12 +249,29 @@ class DynamicsFilter:
             self._past.append((float(inner[k]), residual[k].copy()))
         self.wall_s += time.perf_counter() - w0
 
-    def _restart(self, q_body: np.ndarray, started_s: float) -> None:
-        """A failed rollout: the correction stays, the shadow body restarts from the IK's
-        configuration ``q_body (nq,)``; ``started_s`` is the update's start (wall clock)."""
-        self.q = q_body.copy()
+    def _restart(self, t_s: float, q_body: np.ndarray, started_s: float) -> None:
+        """A failed rollout at ``t_s``: its shadow body's motion is not the body's, so the
+        correction that the residuals before it built is handed over to zero, those residuals
+        are dropped, and the shadow body restarts from the IK's configuration
+        ``q_body (nq,)``; ``started_s`` is the update's start (wall clock)."""
+        self._drop(t_s, q_body)
         self.failed_rollouts += 1
         self.wall_s += time.perf_counter() - started_s
+
+    def _rest(self, t_s: float, q_body: np.ndarray, started_s: float) -> None:
+        """Standing still: the correction handed over to zero, the shadow body on ``q_body``."""
+        self._drop(t_s, q_body)
+        self.wall_s += time.perf_counter() - started_s
+
+    def _drop(self, t_s: float, q_body: np.ndarray) -> None:
+        """The correction handed over to zero from ``t_s``, the residuals behind dropped, the
+        shadow body on ``q_body (nq,)``."""
+        self.q = q_body.copy()
+        self._past.clear()
+        if self._times.size:
+            times = t_s + self.settings.tick_s * np.arange(-1, self.n + 1)
+            zero = np.zeros((times.size, 2))
+            self._install(t_s, times, zero, zero)
 
     def _plan_nodes(self, t_s: float, samples: list):
         """Node times ``(n + 2,)``, node ``i`` at ``t_s + (i - 1) tick``, and the plan's CoM

@@ -3,8 +3,9 @@
 Over the joint velocity ``v (nv,)`` of the floating-base model, for one tick of ``dt``::
 
     minimise    sum_t w_t || J_t v - g_t e_t / dt ||^2  +  mu ||v||^2
-    subject to  max(-v_max, (q_min - q)/dt) <= v_j <= min(v_max, (q_max - q)/dt)
-                for every actuated joint j (position and velocity limits)
+    subject to  max(-v_max, k (q_min - q)/dt) <= v_j <= min(v_max, k (q_max - q)/dt)
+                for every actuated joint j (position and velocity limits, ``k`` the
+                ``limit_gain``)
 
 with the tasks of ``wbc.tasks`` (CoM, both feet, base orientation, posture) and a small
 damping ``mu``. The QP is dense (38 unknowns for Talos) with box constraints. ``H`` is
@@ -53,11 +54,16 @@ class IkSettings:
     qp_max_iter: int = 1000
     #: Take the unconstrained optimum when it lies in the box; proxsuite solves the rest.
     solve_unconstrained_first: bool = True
+    #: Share of the distance to a joint's position limit that one tick may cover: below 1
+    #: a joint approaches its limit geometrically, over several ticks, instead of stopping
+    #: dead on it within one (pink's configuration-limit gain).
+    limit_gain: float = 1.0
 
     def __post_init__(self) -> None:
         require(0 < self.dt_s <= 0.05, "dt_s", "in (0, 0.05] s", self.dt_s)
         require(0 < self.velocity_margin <= 1, "velocity_margin", "in (0, 1]",
                 self.velocity_margin)
+        require(0 < self.limit_gain <= 1, "limit_gain", "in (0, 1]", self.limit_gain)
 
 
 class IkError(RuntimeError):
@@ -176,8 +182,9 @@ class DifferentialIk:
         if not (np.isfinite(r).all() and np.isfinite(r_posture).all()):
             self._raise_not_finite(r, r_posture, t_s)
         joints = q[7:]
-        np.maximum(-self._vmax, (self._qmin - joints) / dt, out=self._lo[6:])
-        np.minimum(self._vmax, (self._qmax - joints) / dt, out=self._hi[6:])
+        per_s = self.settings.limit_gain / dt
+        np.maximum(-self._vmax, (self._qmin - joints) * per_s, out=self._lo[6:])
+        np.minimum(self._vmax, (self._qmax - joints) * per_s, out=self._hi[6:])
         self.times.kinematics_s, self.times.assembly_s = t1 - t0, time.perf_counter() - t1
         return IkQp(h, g, self._lo, self._hi)
 

@@ -94,6 +94,7 @@ class PhysicsBody:
         self.ticks_per_sample = round(sample_s / s.ik.dt_s)
         self._contact_start: list[np.ndarray | None] = [None, None]
         self._soles_down = (True, True)  # after the last tick
+        self._targets_down = True  # the IK's last targets put both soles down
         self._zmp_now: np.ndarray | None = None  # the measured ZMP after the last tick
         self._stance = BOTH  # the plan's stance side in the previous sample
         self._flew = [False, False]  # each sole left the floor since its last landing
@@ -158,7 +159,9 @@ class PhysicsBody:
             balance.localise(d.qpos[:2])
         dfilter = self.dynamics_filter
         if dfilter is not None and preview is not None:
-            dfilter.update(t_s, preview, self.standing.offset_m, self.q_ik)
+            # The plan over and both soles down: the body's targets stand still.
+            dfilter.update(t_s, preview, self.standing.offset_m, self.q_ik,
+                           plan_at_rest and self._targets_down)
         plan_dcm = plan_com + plan_vel / w
         c_cmd = self._c_cmd  # (3,): the IK's CoM target; its height is the profile's
         for i in range(self.ticks_per_sample):
@@ -183,6 +186,7 @@ class PhysicsBody:
                 self.q_ik, _ = tr.ik.step(self.q_ik, t)
             except IkError as e:
                 return self._end("diverged", f"IK failed: {e}", t)
+            self._targets_down = feet.left_contact and feet.right_contact
             if balance is not None:
                 balance.targets_set(feet)
             self.standing.update(dt, plan_com[i], plan_dcm[i], feet, phase, plan_at_rest,

@@ -217,3 +217,12 @@ def test_foot_damping_is_one_loop_rate_over_the_ankle_stiffness():
     assert _stabilizer().cop_admittance == 0.002
     g1 = FullStabilizer(3.92, (0.17, 0.06), 0.005, ankle_stiffness=9500.0)
     assert g1.cop_admittance * 9500.0 == pytest.approx(StabilizerGains().foot_damping_rate)
+
+
+@settings(max_examples=200, deadline=None, derandomize=True)
+@given(a=st.lists(st.floats(-1e3, 1e3), min_size=3, max_size=3),
+       b=st.lists(st.floats(-1e3, 1e3), min_size=3, max_size=3))
+def test_the_estimators_cross_product_is_numpys_to_the_bit(a, b):
+    from crowdwalk.wbc.estimation import _cross
+    a, b = np.array(a), np.array(b)
+    assert np.array_equal(_cross(a, b), np.cross(a, b))

@@ -30,7 +30,9 @@ the last ``horizon_s``) makes the whole motion's ZMP the plan's CoP. ``eps`` dep
 on ``dc`` and is measured on the corrected motion, so no iteration is needed. The shadow
 body moves on one sample per update and never sees the stabiliser's feedback: each rollout
 starts where the last one's first sample ended, consistent with its targets. The kernel's
-tail beyond the horizon is dropped; over 0.8 s instead of 1 s the crowd-free walk falls.
+tail beyond the horizon is dropped; over 0.8 s instead of 1 s the crowd-free walk of the
+``dcm`` body with this filter falls. A failed rollout, and a body that has stood still for
+``horizon_s``, hand the correction over to zero (``update``).
 """
 
 from __future__ import annotations

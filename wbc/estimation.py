@@ -123,7 +123,7 @@ class FloatingBaseEstimator:
                     motion = pin.getFrameVelocity(model, data, self.soles[k],
                                                   pin.LOCAL_WORLD_ALIGNED)
                     arm = data.oMf[self.soles[k]].rotation @ self._cops[k]
-                    velocity -= weights[k] * (motion.linear + np.cross(motion.angular, arm))
+                    velocity -= weights[k] * (motion.linear + _cross(motion.angular, arm))
             q[:3] = position / total
             v[:3] = rotation.T @ (velocity / total)
         else:  # in the air: the base stays where it was, at rest
@@ -144,6 +144,13 @@ def centre_of_pressure(wrench: np.ndarray) -> np.ndarray:
     """A sole's centre of pressure ``(3,)`` in its own axes [m], on its plane, from the
     floor's wrench on it ``(6,)`` (force [N], torque about the sole frame [N m])."""
     return np.array([-wrench[4] / wrench[2], wrench[3] / wrench[2], 0.0])
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` of two ``(3,)`` vectors, with numpy's own operations in numpy's order (the
+    same floats as ``np.cross``, without its general-axis overhead of about 50 us a call)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
 
 
 def _com(model: pin.Model, data: pin.Data, q: np.ndarray,

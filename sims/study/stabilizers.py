@@ -32,7 +32,7 @@ CELLS = ((1, 8, 0.0, 0.0), (4, 16, 0.0, 0.0), (8, 16, 0.15, 0.05), (4, 32, 0.3, 
          (1, 16, 0.15, 0.0))
 SEEDS = range(1000, 1040)
 #: About twice the largest CoM tracking error of ``full`` crowd-free over 20 s (Talos
-#: 7.7 mm, G1 10.1 mm) [m].
+#: 7.7 mm, G1 9.1 mm) [m].
 PLAN_MARGIN_M = 0.02
 
 

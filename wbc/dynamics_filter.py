@@ -220,7 +220,7 @@ class DynamicsFilter:
         elif self._still_since == math.inf:
             self._still_since = t_s
         if t_s - self._still_since >= self.settings.horizon_s - 1e-9:
-            self._rest(t_s, q_body, w0)
+            self._drop(t_s, q_body, w0)
             return
         # The plan's samples the rollout reaches, each read once.
         samples = [preview.sample(j) for j in range(-(-self.n // self.per_sample))]
@@ -253,27 +253,21 @@ class DynamicsFilter:
 
     def _restart(self, t_s: float, q_body: np.ndarray, started_s: float) -> None:
         """A failed rollout at ``t_s``: its shadow body's motion is not the body's, so the
-        correction that the residuals before it built is handed over to zero, those residuals
-        are dropped, and the shadow body restarts from the IK's configuration
-        ``q_body (nq,)``; ``started_s`` is the update's start (wall clock)."""
-        self._drop(t_s, q_body)
+        correction that the residuals before it built is dropped (``_drop``)."""
         self.failed_rollouts += 1
-        self.wall_s += time.perf_counter() - started_s
+        self._drop(t_s, q_body, started_s)
 
-    def _rest(self, t_s: float, q_body: np.ndarray, started_s: float) -> None:
-        """Standing still: the correction handed over to zero, the shadow body on ``q_body``."""
-        self._drop(t_s, q_body)
-        self.wall_s += time.perf_counter() - started_s
-
-    def _drop(self, t_s: float, q_body: np.ndarray) -> None:
+    def _drop(self, t_s: float, q_body: np.ndarray, started_s: float) -> None:
         """The correction handed over to zero from ``t_s``, the residuals behind dropped, the
-        shadow body on ``q_body (nq,)``."""
+        shadow body on the IK's configuration ``q_body (nq,)``; ``started_s`` is the update's
+        start (wall clock)."""
         self.q = q_body.copy()
         self._past.clear()
         if self._times.size:
             times = t_s + self.settings.tick_s * np.arange(-1, self.n + 1)
             zero = np.zeros((times.size, 2))
             self._install(t_s, times, zero, zero)
+        self.wall_s += time.perf_counter() - started_s
 
     def _plan_nodes(self, t_s: float, samples: list):
         """Node times ``(n + 2,)``, node ``i`` at ``t_s + (i - 1) tick``, and the plan's CoM

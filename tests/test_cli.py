@@ -133,11 +133,21 @@ def test_bench_passes_the_robot_on(capsys, monkeypatch) -> None:
                      ("bench_episode", (5,), {"profile": "paper"}),
                      ("bench_episode", (5,), {"profile": "g1"}),
                      ("bench_wbc", (), {"desc": TALOS}), ("bench_wbc", (), {"desc": G1}),
-                     ("bench_fullbody", (), {"desc": TALOS}),
-                     ("bench_fullbody", (), {"desc": G1})]
+                     ("bench_fullbody", (), {"repeats": 2, "desc": TALOS}),
+                     ("bench_fullbody", (), {"repeats": 2, "desc": G1})]
     code, out, err = _run(capsys, ["bench", "wbc", "--robot", "hrp4"])
     assert code == 2 and out == "" and err == ("crowdwalk bench: argument --robot: invalid "
                                                "choice: 'hrp4' (choose from 'g1', 'talos')\n")
+    calls.clear()
+    assert main(["bench", "fullbody", "--robot", "g1", "--repeats", "5"]) == 0
+    assert main(["bench", "planner", "--repeats", "7"]) == 0
+    assert calls == [("bench_fullbody", (), {"repeats": 5, "desc": G1}),
+                     ("bench_planner", (7,), {"profile": "paper"})]
+    for bad in ("0", "-3", "two"):
+        code, out, err = _run(capsys, ["bench", "fullbody", "--repeats", bad])
+        assert code == 2 and out == "" and err == ("crowdwalk bench: argument --repeats: "
+                                                   f"expected an integer >= 1, received {bad!r}\n")
+    assert len(calls) == 2
 
 
 def test_bench_figures_name_the_robot_and_the_profile(capsys) -> None:
@@ -160,6 +170,19 @@ def test_bench_fullbody_on_g1(capsys) -> None:
     assert "full: 1 s crowd-free walk on G1 (1 ms physics, 200 Hz IK), fell: False" in text
     assert "Talos" not in text
     assert all(r["realtime_factor"] > 0 for runs in out.values() for r in runs)
+    # The parts of the wall time are disjoint: only full estimates and stabilises on the
+    # robot's sensors, and the parts measured add up to less than the whole.
+    assert out["dcm"][0]["balance_s"] == 0.0 and out["full"][0]["balance_s"] > 0.0
+    for runs in out.values():
+        run = runs[0]
+        parts = (run["physics_s"] + run["ik_s"] + run["filter_s"] + run["balance_s"]
+                 + run["planning_s"])
+        assert 0.0 < parts < run["wall_s"]
+    # One summary line per stabiliser: the range and median of its walks' real-time factors.
+    for name, runs in out.items():
+        rate = runs[0]["realtime_factor"]
+        assert (f"{name}: real-time factor {rate:.2f} to {rate:.2f} (median {rate:.2f}) over "
+                "1 walk; MuJoCo's stepping alone ") in text
 
 
 @pytest.mark.parametrize(

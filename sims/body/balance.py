@@ -18,6 +18,7 @@ Each IK tick:
 from __future__ import annotations
 
 import math
+import time
 
 import mujoco
 import numpy as np
@@ -56,6 +57,7 @@ class BalanceLoop:
         self._planned = (True, True)  # the soles the IK's last targets put down
         self._feet: FootTargets | None = None  # the IK's last foot targets
         self._blend = 1.0 - math.exp(-dt_s / gains.anchor_time_s)
+        self.wall_s = 0.0  # spent estimating and stabilising (wall clock) [s]
 
     # -- measurements ----------------------------------------------------------------------
     def accumulate(self, data: mujoco.MjData) -> None:
@@ -64,9 +66,11 @@ class BalanceLoop:
 
     def measure(self, data: mujoco.MjData) -> None:
         """After the tick's physics steps: the wrenches and the state estimate."""
+        start = time.perf_counter()
         s = self.sensors
         self.wrench = s.soles(data)
         self.estimator.update(*s.joints(data), *s.imu(data), self.wrench)
+        self.wall_s += time.perf_counter() - start
 
     def localise(self, base_xy_m: np.ndarray) -> None:
         self.estimator.localise(base_xy_m)
@@ -76,10 +80,12 @@ class BalanceLoop:
                 feet: FootScheduler, q_ik: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Re-anchor the IK (``q_ik (nq,)`` moved in place), then the stabiliser: the IK's
         CoM target ``(2,)`` [m] and the soles' height offsets ``(2,)`` [m]."""
+        start = time.perf_counter()
         self._reanchor(feet, q_ik)
         est = self.estimator
         out = self.stabilizer.command(c_ref, xi_ref, p_ref, est.com, est.com_vel, self.wrench,
                                       est.world_from_soles, self._planned)
+        self.wall_s += time.perf_counter() - start
         return out.com_m, out.height_m
 
     def targets_set(self, feet: FootTargets) -> None:

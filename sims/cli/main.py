@@ -306,7 +306,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     elif args.what == "wbc":
         bench.bench_wbc(desc=desc)
     else:
-        bench.bench_fullbody(desc=desc)
+        bench.bench_fullbody(repeats=args.repeats or 2, desc=desc)
     return 0
 
 

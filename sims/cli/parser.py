@@ -161,7 +161,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     bench = sub.add_parser("bench", help="performance figures", formatter_class=_Help)
     bench.add_argument("what", choices=["planner", "episode", "wbc", "fullbody"])
-    bench.add_argument("--repeats", type=int, default=None)
+    bench.add_argument("--repeats", type=_positive, default=None,
+                       help="planner: QPs per case [200]; episode: episodes [5]; "
+                            "fullbody: walks per stabiliser [2]")
     _robot_arg(bench, "wbc, fullbody: the humanoid (default: talos); planner, episode: plan for "
                       "its profile (default: paper)")
     return parser
@@ -188,6 +190,16 @@ def _model(text: str) -> str:
 
 
 _models = _list_of(_model, f"perception models ({', '.join(PERCEPTION_MODELS)})")
+
+
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, received {text!r}")
+    return value
 
 
 def _sample(text: str) -> int | None:

@@ -176,9 +176,8 @@ def test_without_the_capture_shift_the_body_rolls_over_the_real_soles_edge() -> 
 
 def test_after_an_untouched_stop_the_body_walks_the_plan_on() -> None:
     """Seed 86 (M 4, Z 16): the reduced model's collision is at rest at 12.9 s, nobody
-    touches the body, and at 15.75 s the plan walks on. Bounding the standing move towards
-    the middle of the feet keeps the body near the captured state it walks on from (with
-    the full move, 10.5 cm, it fell at 19.99 s)."""
+    touches the body, and at 15.75 s the plan walks on from its captured state; the body,
+    its standing move towards the middle of the feet bounded (6 cm), walks on with it."""
     config = EpisodeConfig(M=4, Z=16, seed=86, profile="talos")
     result = run_episode(config, body=full_body(config))
     s, tr = result.summary.to_dict(), result.trace

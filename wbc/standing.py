@@ -12,8 +12,8 @@ and ``o*`` is:
   balances on an edge of one foot, which a real body cannot hold for long; the bound keeps
   the body near the captured state from which a plan walks on once the people have passed
   (whose first single support starts at once on that foot). Over the 250 extra crowd
-  episodes of docs/results/validation.md, the full move (up to 10.5 cm) lets one untouched
-  stop fall when its plan walks on again; bounds of 4 cm and 6 cm, none;
+  episodes of docs/results/validation.md, no stop falls untouched with the full move, nor
+  with bounds of 6 cm and 4 cm; the tighter the bound, the fewer stops are touched;
 - the plan stopping on one support (it places no next footstep, or it is over and the other
   foot is still in the air): the shift that brings the plan's DCM ``xi = c + c' / omega``
   into the CoP rectangle of the *real* stance sole, measured while that sole is down (zero

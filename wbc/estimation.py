@@ -62,6 +62,11 @@ class FloatingBaseEstimator:
         #: Each sole's estimated (position (3,), rotation (3, 3)) in the world.
         self.world_from_soles = [(self.data.oMf[f].translation.copy(),
                                   self.data.oMf[f].rotation.copy()) for f in self.soles]
+        # Live views of the model's own sole and base placements in ``data``, each
+        # (3,) or (3, 3): they follow every kinematics update.
+        self._sole_p = [self.data.oMf[f].translation for f in self.soles]
+        self._sole_r = [self.data.oMf[f].rotation for f in self.soles]
+        self._base_r = self.data.oMi[1].rotation
 
     def localise(self, base_xy_m: np.ndarray) -> None:
         """A localisation fix of the base's horizontal position ``(2,)`` [m] (the navigation
@@ -92,9 +97,9 @@ class FloatingBaseEstimator:
         pin.forwardKinematics(model, data, q, v)
         pin.updateFramePlacements(model, data)
         loaded = [forces_z[k] > self.contact_force_n for k in (0, 1)]
-        relative = [data.oMf[f].translation.copy() for f in self.soles]
+        relative = [p.copy() for p in self._sole_p]
         for k in (0, 1):
-            rotation_k = data.oMf[self.soles[k]].rotation
+            rotation_k = self._sole_r[k]
             if loaded[k]:
                 cop = self._cops[k]
                 cop[:] = centre_of_pressure(wrench[k])
@@ -110,7 +115,7 @@ class FloatingBaseEstimator:
         weights = [max(forces_z[k], 0.0) if self.anchors[k] is not None else 0.0
                    for k in (0, 1)]
         total = weights[0] + weights[1]
-        rotation = data.oMi[1].rotation
+        rotation = self._base_r
         if total > 0:
             position = np.zeros(3)
             velocity = np.zeros(3)  # of the base, world axes
@@ -122,7 +127,7 @@ class FloatingBaseEstimator:
                     # or rolls about an edge.
                     motion = pin.getFrameVelocity(model, data, self.soles[k],
                                                   pin.LOCAL_WORLD_ALIGNED)
-                    arm = data.oMf[self.soles[k]].rotation @ self._cops[k]
+                    arm = self._sole_r[k] @ self._cops[k]
                     velocity -= weights[k] * (motion.linear + _cross(motion.angular, arm))
             q[:3] = position / total
             v[:3] = rotation.T @ (velocity / total)
@@ -130,7 +135,7 @@ class FloatingBaseEstimator:
             q[:3] = base
         for k in (0, 1):
             self.world_from_soles[k][0][:] = q[:3] + relative[k]
-            self.world_from_soles[k][1][:] = data.oMf[self.soles[k]].rotation
+            self.world_from_soles[k][1][:] = self._sole_r[k]
         com, com_vel = _com(model, data, q, v)
         self.com[:] = com
         force = np.zeros(2)

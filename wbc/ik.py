@@ -27,6 +27,7 @@ and the QP matrices are written into preallocated arrays; the model is never mod
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 from itertools import pairwise
@@ -145,6 +146,9 @@ class DifferentialIk:
         self._lo = np.full(nv, -1e20)
         self._hi = np.full(nv, 1e20)
         self._vmax = s.velocity_margin * self.model.velocityLimit[6:]
+        self._vmin = -self._vmax
+        self._room = np.zeros(nv - 6)  # a joint's distance to a limit [rad]
+        self._qp_arrays = IkQp(self._h, self._g, self._lo, self._hi)  # filled every tick
         self._qmin = self.model.lowerPositionLimit[7:]
         self._qmax = self.model.upperPositionLimit[7:]
         self._qp = proxsuite.proxqp.dense.QP(nv, 0, 0, True)
@@ -179,14 +183,20 @@ class DifferentialIk:
         np.negative(g, out=g)
         h.flat[::h.shape[0] + 1] += self.settings.damping
         r_posture = self.posture.accumulate(model, data, q, dt, h, g)
-        if not (np.isfinite(r).all() and np.isfinite(r_posture).all()):
+        # A sum is finite exactly when every entry is (or it overflows, which the check
+        # then clears entry by entry).
+        if not math.isfinite(r.sum() + r_posture.sum()):
             self._raise_not_finite(r, r_posture, t_s)
-        joints = q[7:]
+        joints, room = q[7:], self._room
         per_s = self.settings.limit_gain / dt
-        np.maximum(-self._vmax, (self._qmin - joints) * per_s, out=self._lo[6:])
-        np.minimum(self._vmax, (self._qmax - joints) * per_s, out=self._hi[6:])
+        np.subtract(self._qmin, joints, out=room)
+        room *= per_s
+        np.maximum(self._vmin, room, out=self._lo[6:])
+        np.subtract(self._qmax, joints, out=room)
+        room *= per_s
+        np.minimum(self._vmax, room, out=self._hi[6:])
         self.times.kinematics_s, self.times.assembly_s = t1 - t0, time.perf_counter() - t1
-        return IkQp(h, g, self._lo, self._hi)
+        return self._qp_arrays
 
     def velocity(self, q: np.ndarray, t_s: float | None = None) -> np.ndarray:
         """The joint velocity ``v (nv,)`` of the next tick from ``q (nq,)``; targets must be set.

@@ -92,10 +92,10 @@ class SwingTrajectory:
 
     def position(self, t_s: float) -> np.ndarray:
         """Foot position ``(3,)`` at ``t_s`` [m]; at rest on the floor outside the swing."""
-        if t_s >= self.touchdown_s:
-            return np.array([*self.target_m, 0.0])
-        if t_s <= self.liftoff_s:
-            return np.array([*self.start_m, 0.0])
+        if t_s >= self.touchdown_s or t_s <= self.liftoff_s:
+            point = np.zeros(3)
+            point[:2] = self.target_m if t_s >= self.touchdown_s else self.start_m
+            return point
         p = self._tau(t_s) ** _POWERS @ self._coef
         s = (t_s - self.liftoff_s) / (self.touchdown_s - self.liftoff_s)
         return np.array([p[0], p[1], self._bump * (s * (1 - s)) ** self.order])

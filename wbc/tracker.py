@@ -88,8 +88,8 @@ class FootScheduler:
         off, yaw = self.offset, self.yaw
         if phase.side == BOTH:
             self.swing = None
-            return FootTargets(np.array([*(self.contact[LEFT] + off[LEFT]), 0.0]),
-                               np.array([*(self.contact[RIGHT] + off[RIGHT]), 0.0]), True, True,
+            return FootTargets(_on_floor(self.contact[LEFT], off[LEFT]),
+                               _on_floor(self.contact[RIGHT], off[RIGHT]), True, True,
                                yaw[LEFT], yaw[RIGHT])
         stance, other = phase.side, RIGHT if phase.side == LEFT else LEFT
         self.contact[stance] = np.asarray(phase.centre_m, float)
@@ -100,11 +100,11 @@ class FootScheduler:
         touchdown = phase.touchdown_s
         if phase.next_m is None and touchdown is not None:
             touchdown = min(touchdown, phase.liftoff_s + self.set_down_s)
-        positions = {stance: np.array([*(self.contact[stance] + off[stance]), 0.0])}
+        positions = {stance: _on_floor(self.contact[stance], off[stance])}
         yaws = {stance: yaw[stance], other: yaw[other]}
         in_contact = {stance: True, other: True}
         if t_s <= phase.liftoff_s or touchdown is None:
-            positions[other] = np.array([*(self.contact[other] + off[other]), 0.0])
+            positions[other] = _on_floor(self.contact[other], off[other])
         else:
             key = (other, phase.liftoff_s)
             sw = self.swing
@@ -236,6 +236,13 @@ class WholeBodyTracker:
             rotation = self._upright if yaw == 0.0 else _yaw_rotation(yaw)
             task.set_target(pin.SE3(rotation, pos))
         return feet
+
+
+def _on_floor(xy_m: np.ndarray, offset_m: np.ndarray) -> np.ndarray:
+    """The point ``(3,)`` on the floor at ``xy_m + offset_m`` (each ``(2,)``) [m]."""
+    point = np.zeros(3)
+    np.add(xy_m, offset_m, out=point[:2])
+    return point
 
 
 def _yaw_rotation(yaw: float) -> np.ndarray:

@@ -19,10 +19,13 @@ class FrameTask(Task):
         self.name = f"foot {frame_name}"
         super().__init__(weight, gain)
         self.frame_id = frame_id
-        self.world_from_target = pin.SE3.Identity()
+        self.set_target(pin.SE3.Identity())
 
     def set_target(self, world_from_target: pin.SE3) -> None:
         self.world_from_target = world_from_target
+        # Its translation (3,) and rotation (3, 3), read once rather than every tick.
+        self._position = world_from_target.translation
+        self._rotation = world_from_target.rotation
 
     def jacobian(self, model, data, q):
         return pin.getFrameJacobian(model, data, self.frame_id, pin.LOCAL_WORLD_ALIGNED)
@@ -30,6 +33,6 @@ class FrameTask(Task):
     def error(self, model, data, q):
         world_from_frame = data.oMf[self.frame_id]
         e = np.empty(6)
-        e[:3] = self.world_from_target.translation - world_from_frame.translation
-        e[3:] = pin.log3(self.world_from_target.rotation @ world_from_frame.rotation.T)
+        np.subtract(self._position, world_from_frame.translation, out=e[:3])
+        e[3:] = pin.log3(self._rotation @ world_from_frame.rotation.T)
         return e

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import settings
 
 from crowdwalk.models.description import TALOS
 from crowdwalk.models.pinocchio_model import load
@@ -14,6 +15,10 @@ from crowdwalk.planner import LEFT, RIGHT, Navigator, Plan, WalkingMpc, profile
 from crowdwalk.sims.study import sweep as study_sweep
 
 TOL = 1e-6
+
+# Every property test draws its examples from a fixed seed, so that a failure reproduces.
+settings.register_profile("crowdwalk", derandomize=True)
+settings.load_profile("crowdwalk")
 
 
 @pytest.fixture

@@ -97,8 +97,8 @@ def test_the_estimate_follows_the_body_on_its_own_sensors():
 
 def test_the_full_stabiliser_realises_the_plan():
     """A crowd-free 10 s walk with the full stabiliser against the default one: the body's
-    ZMP follows the plan's CoP in single support (RMS under 3 cm along x, against 10 cm, and
-    never 6 cm off),
+    ZMP follows the plan's CoP in single support (RMS under 3 cm along x, against more than
+    8 cm with ``dcm``, and never 6 cm off),
     the feet stay flat and off their edges, swung feet land on the plan's footsteps (within
     1.5 cm and 2 degrees) and the CoM stays on its reference (median under 5 mm)."""
     config = EpisodeConfig(M=4, Z=0, seed=0, duration=10.0, profile="talos")

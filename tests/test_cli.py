@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -183,6 +184,49 @@ def test_bench_fullbody_on_g1(capsys) -> None:
         rate = runs[0]["realtime_factor"]
         assert (f"{name}: real-time factor {rate:.2f} to {rate:.2f} (median {rate:.2f}) over "
                 "1 walk; MuJoCo's stepping alone ") in text
+
+
+def test_bench_fullbody_summary_from_scripted_walks(capsys, monkeypatch) -> None:
+    """Three walks per stabiliser, alternated dcm, full, dcm, ...: each one's summary gives
+    the range and median of its own real-time factors and of MuJoCo's stepping alone, and
+    the breakdown's remainder is the wall time less every part measured."""
+    rates = {"dcm": [9.0, 11.0, 10.0], "full": [4.2, 5.9, 5.1]}
+    physics = {"dcm": [0.5, 0.4, 0.625], "full": [0.5, 0.4, 0.625]}  # stepping 20, 25, 16
+    order = []
+
+    def fake_body(config, stabilizer, desc):
+        return stabilizer
+
+    def fake_episode(config, body):
+        k = sum(1 for name in order if name == body)
+        order.append(body)
+        part = SimpleNamespace(wall_s=0.25)
+        summary = SimpleNamespace(
+            wall_s=2.1, body=SimpleNamespace(realtime_factor=rates[body][k], fell=False,
+                                             physics_s=physics[body][k], ik_s=0.4,
+                                             setup_s=0.1))
+        full = body == "full"
+        return SimpleNamespace(summary=summary, replans=[part, part],
+                               body=SimpleNamespace(
+                                   dynamics_filter=SimpleNamespace(wall_s=0.3) if full else None,
+                                   balance=SimpleNamespace(wall_s=0.2) if full else None))
+
+    monkeypatch.setattr(bench, "full_body", fake_body)
+    monkeypatch.setattr(bench, "run_episode", fake_episode)
+    out = bench.bench_fullbody(repeats=3, desc=G1)
+    text = capsys.readouterr().out
+    assert order == ["dcm", "full"] * 3
+    assert [r["realtime_factor"] for r in out["full"]] == rates["full"]
+    assert ("dcm: real-time factor 9.00 to 11.00 (median 10.00) over 3 walks; MuJoCo's "
+            "stepping alone 16.0 to 25.0") in text
+    assert ("full: real-time factor 4.20 to 5.90 (median 5.10) over 3 walks; MuJoCo's "
+            "stepping alone 16.0 to 25.0") in text
+    # full, first walk: 2.1 - 0.1 set-up = 2.0 s, less physics 0.5, IK 0.4, planning 0.5,
+    # filter 0.3 and the estimator and stabiliser 0.2: 0.1 s of checks and logging.
+    assert ("then wall 2.00 s: physics 0.50 s, IK 0.40 s, dynamics filter 0.30 s, estimator "
+            "and stabiliser 0.20 s, planning 0.500 s, checks and logging 0.10 s") in text
+    assert ("then wall 2.00 s: physics 0.50 s, IK 0.40 s, dynamics filter 0.00 s, estimator "
+            "and stabiliser 0.00 s, planning 0.500 s, checks and logging 0.60 s") in text
 
 
 @pytest.mark.parametrize(

@@ -389,7 +389,7 @@ def test_recursive_feasibility_of_the_remainder(M: int, model, pos_unc, vel_unc)
 
 def test_redrawn_errors_break_the_remainder() -> None:
     """Errors drawn afresh at every re-plan move the predictions: the previous plan's
-    remainder violates the new QP (by 0.3 to 0.6 m on these episodes)."""
+    remainder violates the new QP, by more than 10 cm on one of these episodes at least."""
     mpc = WalkingMpc(profile("paper"))
     worst = 0.0
     for seed in range(4):

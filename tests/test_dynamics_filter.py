@@ -23,7 +23,7 @@ from crowdwalk.wbc.tracker import WholeBodyTracker
 OMEGA = 3.36
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25, deadline=None, derandomize=True)
 @given(centre=st.floats(-0.5, 0.5), width=st.floats(0.08, 0.3), amplitude=st.floats(-0.15, 0.15))
 def test_shift_solves_the_pendulum_equation(centre, width, amplitude):
     """dc - dc''/w^2 = -e for a smooth error bump, to 2 % of its size; dc' is dc's slope."""

@@ -48,17 +48,19 @@ def test_walks_20s_at_the_reference_speed_then_stops_and_stands(walk_and_stop) -
 
 
 def test_the_stabiliser_gain_and_its_sign() -> None:
-    """Without DCM feedback, or with the opposite sign, the same walk falls."""
+    """With the DCM feedback's gain the walk stands; without the feedback, or with the
+    opposite sign, the same walk, built the same way, falls."""
     outcomes = {}
     no_crowd = Crowd(np.zeros((0, 2)), np.zeros((0, 2)))
-    for label, settings in (("off", FullBodySettings(stabilizer="none")),
+    for label, settings in (("positive", FullBodySettings()),
+                            ("off", FullBodySettings(stabilizer="none")),
                             ("negative", _negative_gain())):
         config = EpisodeConfig(M=1, Z=0, profile="talos", duration=12.0)
         body = PhysicsBody(profile("talos"), no_crowd, 0.1, 1.0, settings)
         outcomes[label] = run_episode(config, body=lambda _, b=body: b).summary.to_dict()
+    assert not outcomes["positive"]["fell"] and not outcomes["positive"]["diverged"]
     assert outcomes["off"]["fell"]
     assert outcomes["negative"]["fell"]
-    assert outcomes["negative"]["fall_time"] < 12.0
 
 
 def _negative_gain() -> FullBodySettings:
@@ -146,14 +148,10 @@ def test_where_the_reduced_model_stops_the_humanoid_stands_until_touched() -> No
                                         (83, 4), (28, 1)])
 def test_where_the_reduced_model_stops_the_humanoid_stands_until_the_contact(
         seed: int, M: int) -> None:
-    """Z = 16, stops that depend on the choices of docs/results/validation.md: seeds 7 and 8
-    (M 4) fall before any contact with a CoP rectangle 2 cm / 1 cm inside the soles, seeds 58
-    (M 4) and 28 (M 1) with 3 cm / 2 cm, and seed 13 (M 4) is then touched on one sole (the
-    "talos" profile has 4 cm / 3 cm); seeds 7 and 35 (M 4) land their last footstep 5 cm off
-    the plan's and roll over the real sole's edge without the capture shift; seeds 15 and 83
-    (M 4) are touched with the free foot still in the air when it is set down at the
-    support's nominal end instead of 0.4 s after its lift-off. The body stops, and falls only
-    once a pedestrian has walked into it."""
+    """Z = 16: stops that the comparisons of docs/results/validation.md turn on (the CoP
+    margins, the capture shift, the set-down swing), walked with the defaults. The plan is
+    at rest when the first pedestrian touches the body, the body stands on both soles then,
+    and it falls, if at all, only after that contact."""
     config = EpisodeConfig(M=M, Z=16, seed=seed, profile="talos")
     s = run_episode(config, body=full_body(config)).summary.to_dict()
     assert s["collided"] and s["at_rest_at_collision"]
@@ -176,14 +174,20 @@ def test_without_the_capture_shift_the_body_rolls_over_the_real_soles_edge() -> 
 
 def test_after_an_untouched_stop_the_body_walks_the_plan_on() -> None:
     """Seed 86 (M 4, Z 16): the reduced model's collision is at rest at 12.9 s, nobody
-    touches the body, and at 15.75 s the plan walks on from its captured state; the body,
-    its standing move towards the middle of the feet bounded (6 cm), walks on with it."""
+    touches the body, and the re-plan at 15.6 s walks on from the plan's captured state; the
+    body, its standing move towards the middle of the feet bounded (6 cm), walks on with it."""
     config = EpisodeConfig(M=4, Z=16, seed=86, profile="talos")
     result = run_episode(config, body=full_body(config))
     s, tr = result.summary.to_dict(), result.trace
     assert s["collided"] and s["at_rest_at_collision"]
+    assert 12.85 < s["collision_time"] < 12.95
     assert s["pedestrian_contact_time"] is None
     assert not s["fell"] and not s["diverged"]
+    plan_speed = np.linalg.norm(tr["com_vel"], axis=1)
+    stopped = (tr["t"] > 14.0) & (tr["t"] < 15.65)
+    assert plan_speed[stopped].max() < 3e-3  # the plan stands captured ...
+    walk_on = np.flatnonzero((tr["t"] > 13.5) & (plan_speed > 1e-2))[0]
+    assert tr["t"][walk_on] == pytest.approx(15.7) and tr["replan"][walk_on - 1]  # ... to 15.6 s
     after = tr["t"] >= 16.0
     assert tr["com"][after, 0][-1] - tr["com"][after, 0][0] > 0.8  # the plan walked on
     body_x = tr["com_measured"][after, 0]

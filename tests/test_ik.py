@@ -67,7 +67,7 @@ def _kkt_residuals(qp: IkQp, v: np.ndarray) -> tuple[float, float]:
     return primal, dual / scale
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25, deadline=None, derandomize=True)
 @given(seed=st.integers(0, 2**32 - 1))
 def test_stacked_assembly_matches_the_tasks_own(robot, q_walk, seed: int) -> None:
     q, com, feet = _perturbed(robot, q_walk, np.random.default_rng(seed))
@@ -78,12 +78,12 @@ def test_stacked_assembly_matches_the_tasks_own(robot, q_walk, seed: int) -> Non
     np.testing.assert_allclose(qp.g, g, rtol=1e-12, atol=1e-9)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40, deadline=None, derandomize=True)
 @given(seed=st.integers(0, 2**32 - 1), at_limits=st.integers(0, 4))
 def test_unconstrained_first_solves_the_same_qp_as_proxsuite(robot, q_walk, seed: int,
                                                              at_limits: int) -> None:
-    """Both paths satisfy the KKT conditions and agree with a cold proxsuite solve; with
-    joints on their limits the box binds and the proxsuite path is taken."""
+    """Both paths satisfy the KKT conditions and agree with a cold proxsuite solve; the
+    closed form is taken exactly when no bound binds, proxsuite otherwise."""
     q, com, feet = _perturbed(robot, q_walk, np.random.default_rng(seed), at_limits)
     fast = _ik(robot, q_walk, com, feet)
     v_fast = fast.velocity(q)
@@ -123,11 +123,26 @@ def _at_alignment(a: np.ndarray, offset_doubles: int) -> np.ndarray:
     return out
 
 
-@settings(max_examples=10, deadline=None)
+
+def test_joints_on_their_limits_make_the_box_bind(robot, q_walk) -> None:
+    """Four joints put on a limit, with targets that move every joint: the box binds in
+    each of these ticks, and each goes to proxsuite."""
+    binding = 0
+    for seed in range(10):
+        q, com, feet = _perturbed(robot, q_walk, np.random.default_rng(seed), at_limits=4)
+        ik = _ik(robot, q_walk, com, feet)
+        v = ik.velocity(q)
+        qp = ik.assemble(q)
+        binds = bool(np.any(v[6:] <= qp.lo[6:] + 1e-9) or np.any(v[6:] >= qp.hi[6:] - 1e-9))
+        binding += binds
+        assert ik.unconstrained_ticks == (0 if binds else 1)
+    assert binding == 10
+
+@settings(max_examples=10, deadline=None, derandomize=True)
 @given(seed=st.integers(0, 2**32 - 1))
 def test_polished_answers_do_not_depend_on_memory_alignment(robot, q_walk, seed: int) -> None:
-    """proxsuite's kernels round differently on inputs aligned differently (on this machine
-    two answers ~1e-13 apart over the 8 alignments); polished, they are the same bits."""
+    """proxsuite's vectorised kernels may round differently on inputs aligned differently;
+    polished on their active set, the answers over 8 alignments are the same bits."""
     q, com, feet = _perturbed(robot, q_walk, np.random.default_rng(seed), at_limits=3)
     qp = _ik(robot, q_walk, com, feet).assemble(q)
     polished = set()
@@ -144,7 +159,7 @@ def test_polished_answers_do_not_depend_on_memory_alignment(robot, q_walk, seed:
     assert len(polished) == 1
 
 
-@settings(max_examples=10, deadline=None)
+@settings(max_examples=10, deadline=None, derandomize=True)
 @given(seed=st.integers(0, 2**32 - 1), gain=st.floats(0.1, 1.0))
 def test_a_tick_covers_the_limit_gain_share_of_the_distance_to_a_limit(robot, q_walk, seed,
                                                                        gain) -> None:

@@ -28,7 +28,8 @@ def test_the_push_moves_the_body_only_from_its_start() -> None:
     pushed, still = _run(Push(1.0, (150.0, 0.0, 0.0))).trace, _run(None).trace
     before = pushed["t"] <= 1.0 + 1e-9  # rows up to the sample that ends at 1.0 s
     assert (pushed["com_measured"][before] == still["com_measured"][before]).all()
-    after = pushed["t"] >= 1.1 - 1e-9  # 15 N s on about 90 kg: 0.17 m/s
+    # 15 N s on about 90 kg, 0.17 m/s: millimetres of CoM within the sample after the push.
+    after = pushed["t"] >= 1.1 - 1e-9
     assert abs(pushed["com_measured"][after, 0] - still["com_measured"][after, 0]).max() > 3e-3
 
 

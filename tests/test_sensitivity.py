@@ -42,3 +42,9 @@ def test_a_study_runs_writes_its_table_and_resumes(tmp_path) -> None:
         assert sum(bool(r["collided"]) for r in mine) == int(collisions)
     again = sensitivity.run("phase", db, None, crowds=1, workers=2, quiet=True)
     assert again == text
+    with Store(db, STUDY_COLUMNS, readonly=True) as store:
+        after = store.rows("done")
+    # Resumed, not re-run: every episode is the row written the first time.
+    key = lambda r: r["episode_id"]  # noqa: E731
+    assert [(r["episode_id"], r["finished_at"]) for r in sorted(after, key=key)] == [
+        (r["episode_id"], r["finished_at"]) for r in sorted(done, key=key)]

@@ -11,7 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from crowdwalk.models.description import TALOS
+from crowdwalk.models.description import G1, TALOS
 from crowdwalk.models.pinocchio_model import load
 from crowdwalk.planner.gait import BOTH, LEFT, RIGHT
 from crowdwalk.planner.plan import SupportPhase
@@ -33,7 +33,7 @@ def _rot(yaw):
     return np.array([[c, -s], [s, c]])
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True)
 @given(step=st.floats(-0.3, 0.3), alpha=st.floats(0.0, 1.0), lateral=st.floats(-0.04, 0.04),
        yaw=st.floats(-0.3, 0.3))
 def test_two_soles_realise_a_zmp_between_them(step, alpha, lateral, yaw):
@@ -51,7 +51,7 @@ def test_two_soles_realise_a_zmp_between_them(step, alpha, lateral, yaw):
     np.testing.assert_allclose(share @ cops, zmp, atol=1e-12)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True)
 @given(x=st.floats(-0.5, 0.5), y=st.floats(-0.5, 0.5), yaw=st.floats(-math.pi, math.pi))
 def test_one_sole_clamps_the_zmp_into_itself(x, y, yaw):
     centre = np.array([0.2, -0.1])
@@ -163,7 +163,7 @@ def test_a_reanchored_sole_starts_its_swing_where_it_is_and_lands_straight():
     assert end.left_yaw == 0.0
 
 
-@settings(max_examples=20, deadline=None)
+@settings(max_examples=20, deadline=None, derandomize=True)
 @given(dx=st.floats(-0.05, 0.05), dy=st.floats(-0.05, 0.05), dyaw=st.floats(-0.3, 0.3))
 def test_moving_the_base_moves_a_sole_at_the_pivot_rigidly(dx, dy, dyaw):
     """The IK's body turned about the vertical through a sole and moved: that sole moves by
@@ -211,12 +211,26 @@ def test_a_plan_margin_plans_farther_and_checks_the_body_at_sigma0():
         FullBodySettings(plan_margin_m=-0.01)
 
 
+@pytest.mark.fullbody
 def test_foot_damping_is_one_loop_rate_over_the_ankle_stiffness():
-    """The ankle admittance is the loop rate over the ankle servo's kp: Talos's 3e4 N m/rad
-    ankles get 0.002 rad/(s N m), G1's 9,500 three times as much."""
-    assert _stabilizer().cop_admittance == 0.002
-    g1 = FullStabilizer(3.92, (0.17, 0.06), 0.005, ankle_stiffness=9500.0)
-    assert g1.cop_admittance * 9500.0 == pytest.approx(StabilizerGains().foot_damping_rate)
+    """Each body's ankle admittance is the loop rate over its own ankle servos' kp, read from
+    its MuJoCo model: Talos's 3e4 N m/rad ankles get 0.002 rad/(s N m), G1's softer ones
+    proportionally more, and the loop's rate ``A_cop k`` is the same on both."""
+    rate = StabilizerGains().foot_damping_rate
+    admittance = {}
+    for desc in (TALOS, G1):
+        config = EpisodeConfig(Z=0, profile=desc.name)
+        body = full_body(config, stabilizer="full", desc=desc)(
+            Crowd(np.zeros((0, 2)), np.zeros((0, 2))))
+        mj = body.mj
+        kp = {float(mj.model.actuator_gainprm[mj.actuator_of_joint[mj.joint_names.index(n)], 0])
+              for side in desc.ankle_joints for n in side}
+        assert len(kp) == 1  # one stiffness for the four ankle servos
+        stiffness = kp.pop()
+        admittance[desc.name] = body.balance.stabilizer.cop_admittance
+        assert admittance[desc.name] * stiffness == pytest.approx(rate, rel=1e-12)
+    assert admittance["talos"] == pytest.approx(0.002)
+    assert admittance["g1"] > 2 * admittance["talos"]
 
 
 @settings(max_examples=200, deadline=None, derandomize=True)

@@ -212,12 +212,9 @@ def test_wilson_interval() -> None:
     ],
 )
 def test_bad_sweep_input(tmp_path, argv, message) -> None:
-    from crowdwalk.sims.cli.main import main
-
     db = tmp_path / "x.sqlite"
     r = subprocess.run([sys.executable, "-m", "crowdwalk", "sweep", *argv, "--db", str(db)],
                        capture_output=True, text=True)
     assert r.returncode == 2
-    assert r.stderr == message + "\n"
-    assert not db.exists()
-    assert main  # the same entry point as the console script
+    assert r.stderr == message + "\n" and r.stdout == ""
+    assert list(tmp_path.iterdir()) == []  # nothing written, not even the database

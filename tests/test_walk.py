@@ -44,9 +44,10 @@ def test_steady_gait_reaches_the_reference_speed_without_drift(mpc) -> None:
 
 def test_stopping_comes_to_rest_on_its_feet(mpc) -> None:
     stop_at = 80
-    states, _, _, nav = walk(mpc, stop_at + 30, period=1, stop_at=stop_at)
+    states, _, _, nav = walk(mpc, stop_at + 50, period=1, stop_at=stop_at)
     speed = np.linalg.norm(states[:, :, 1], axis=1)
-    assert np.all(speed[stop_at + 30:] < 0.01)  # at rest within 3 s
+    assert speed[stop_at + 30:].size == 21
+    assert np.all(speed[stop_at + 30:] < 0.01)  # at rest within 3 s, and it stays so
     x = states[-1]
     xi = x[:, 0] + x[:, 1] / mpc.lipm.omega
     centre, _ = nav.support()

@@ -191,6 +191,7 @@ def test_bench_fullbody_summary_from_scripted_walks(capsys, monkeypatch) -> None
     the range and median of its own real-time factors and of MuJoCo's stepping alone, and
     the breakdown's remainder is the wall time less every part measured."""
     rates = {"dcm": [9.0, 11.0, 10.0], "full": [4.2, 5.9, 5.1]}
+    fell_at = {"dcm": [None, 5.0, None], "full": [None, None, None]}  # one dcm walk falls
     physics = {"dcm": [0.5, 0.4, 0.625], "full": [0.5, 0.4, 0.625]}  # stepping 20, 25, 16
     order = []
 
@@ -202,7 +203,9 @@ def test_bench_fullbody_summary_from_scripted_walks(capsys, monkeypatch) -> None
         order.append(body)
         part = SimpleNamespace(wall_s=0.25)
         summary = SimpleNamespace(
-            wall_s=2.1, body=SimpleNamespace(realtime_factor=rates[body][k], fell=False,
+            wall_s=2.1, body=SimpleNamespace(realtime_factor=rates[body][k],
+                                             fell=fell_at[body][k] is not None,
+                                             diverged=False, fall_time=fell_at[body][k],
                                              physics_s=physics[body][k], ik_s=0.4,
                                              setup_s=0.1))
         full = body == "full"
@@ -217,10 +220,12 @@ def test_bench_fullbody_summary_from_scripted_walks(capsys, monkeypatch) -> None
     text = capsys.readouterr().out
     assert order == ["dcm", "full"] * 3
     assert [r["realtime_factor"] for r in out["full"]] == rates["full"]
+    # The walk that fell at 5 s stepped 5 s of physics in 0.4 s: 12.5, not 25.
     assert ("dcm: real-time factor 9.00 to 11.00 (median 10.00) over 3 walks; MuJoCo's "
-            "stepping alone 16.0 to 25.0") in text
+            "stepping alone 12.5 to 20.0; 1 fell before the end\n") in text
+    assert "fell: True at 5.00 s" in text
     assert ("full: real-time factor 4.20 to 5.90 (median 5.10) over 3 walks; MuJoCo's "
-            "stepping alone 16.0 to 25.0") in text
+            "stepping alone 16.0 to 25.0\n") in text
     # full, first walk: 2.1 - 0.1 set-up = 2.0 s, less physics 0.5, IK 0.4, planning 0.5,
     # filter 0.3 and the estimator and stabiliser 0.2: 0.1 s of checks and logging.
     assert ("then wall 2.00 s: physics 0.50 s, IK 0.40 s, dynamics filter 0.30 s, estimator "

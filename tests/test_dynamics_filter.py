@@ -50,11 +50,19 @@ def test_a_constant_error_shifts_the_com_by_as_much():
     np.testing.assert_allclose(rate, [[0.0, 0.0]], atol=1e-3)
 
 
-def test_settings_are_checked():
+def test_settings_are_checked(robot, q_walk):
     with pytest.raises(ValueError, match="tick_s"):
         DynamicsFilterSettings(tick_s=0.0)
     with pytest.raises(ValueError, match="horizon_s"):
         DynamicsFilterSettings(horizon_s=0.05)
+    with pytest.raises(ValueError, match=r"^dynamics filter horizon_s: expected a whole "
+                                         r"number of ticks, at least 4, received 1.01$"):
+        DynamicsFilterSettings(horizon_s=1.01)
+    # The shadow body moves one sample per rollout: a horizon shorter than it is refused.
+    tracker = WholeBodyTracker(robot, talos_profile(), q_walk)
+    with pytest.raises(ValueError, match=r"^dynamics filter horizon_s: expected >= the "
+                                         r"sample time 0.2 s, received 0.1$"):
+        DynamicsFilter(tracker, 0.2, DynamicsFilterSettings(horizon_s=0.1))
 
 
 def test_preview_is_the_plan_the_navigator_will_execute():
@@ -148,14 +156,14 @@ def test_standing_still_hands_the_correction_over_to_zero(t_rest, seed):
     assert f.q is not q_body and not f._past
 
 
-def _walking_filter(robot, q_walk):
+def _walking_filter(robot, q_walk, settings=None):
     """A filter on Talos's tracker after one update along a plan walking at 0.5 m/s, and
     that plan's navigator."""
     prof = talos_profile()
     nav = Navigator(WalkingMpc(prof, MpcSettings()), period=16)
     nav.replan(0, np.zeros((2, 3)), np.array([0.5, 0.0]), None)
     tracker = WholeBodyTracker(robot, prof, q_walk)
-    f = DynamicsFilter(tracker, nav.mpc.settings.sample_s)
+    f = DynamicsFilter(tracker, nav.mpc.settings.sample_s, settings)
     for k in range(10):  # into the walk, the first footstep's swing under way
         f.update(k * 0.1, nav.preview(), np.zeros(2), tracker.q0)
         nav.advance()
@@ -163,7 +171,7 @@ def _walking_filter(robot, q_walk):
 
 
 def test_a_failed_rollout_hands_the_correction_over_to_zero(robot, q_walk, monkeypatch):
-    """A rollout whose IK fails: the correction built so far (centimetres along a walk) is
+    """A rollout whose IK fails: the correction built so far (millimetres along a walk) is
     handed over to zero, continuously, the residuals behind are dropped and the shadow body
     restarts from the IK's configuration."""
     f, nav, tracker = _walking_filter(robot, q_walk)
@@ -199,3 +207,15 @@ def test_rollouts_stop_once_the_body_has_stood_still_over_the_horizon(robot, q_w
     assert len(calls) == updates
     f.update(1.0 + 0.1 * (updates + 5), nav.preview(), np.zeros(2), tracker.q0)
     assert len(calls) == updates + 1
+
+
+def test_a_correction_held_at_its_bound_does_not_move(robot, q_walk):
+    """Where the bound ``max_shift_m`` holds the correction, its rate is zero (the CoM
+    reference and the DCM reference stay consistent); elsewhere the rate is the kernel's."""
+    bound = 1e-3  # below the 2 mm this walk asks for
+    f, _, _ = _walking_filter(robot, q_walk, DynamicsFilterSettings(max_shift_m=bound))
+    held = np.abs(f._shift) >= bound - 1e-15
+    assert held.any() and (~held).any()
+    assert np.abs(f._shift).max() <= bound
+    np.testing.assert_array_equal(f._rate[held], 0.0)
+    assert np.abs(f._rate[~held]).max() > 0.0

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from crowdwalk.planner.gait import LEFT, RIGHT
+from crowdwalk.planner.gait import BOTH, LEFT, RIGHT
 from crowdwalk.planner.plan import SupportPhase
 from crowdwalk.sims.body.settings import FullBodySettings
 from crowdwalk.wbc.swing import APEX_M, SwingTrajectory
@@ -40,6 +40,22 @@ def test_the_stance_foot_stays_and_the_other_lands_on_its_footstep() -> None:
     f = feet.targets(1.0 + DT, nxt)
     np.testing.assert_allclose(f.left_m, [0.3, 0.085, 0.0])
     assert f.left_contact and not f.right_contact
+
+
+def test_a_swing_interrupted_by_double_support_starts_afresh() -> None:
+    """A re-plan that puts both feet down mid-swing, then the same single support again:
+    the swing restarts from its lift-off and still lands on its footstep."""
+    feet = _scheduler()
+    phase = SupportPhase(RIGHT, STANCE, LIFTOFF, TOUCHDOWN, (0.3, 0.085))
+    mid = feet.targets(0.4, phase)
+    assert not mid.left_contact and mid.left_m[2] > 0.0
+    both = feet.targets(0.405, SupportPhase(BOTH, (0.0, 0.0), 0.4, None, None))
+    assert both.left_contact and both.right_contact
+    again = feet.targets(0.41, phase)
+    assert not again.left_contact and feet.swing.liftoff_s == LIFTOFF
+    for t in _ticks(0.41, 1.0):
+        f = feet.targets(t, phase)
+    np.testing.assert_allclose(f.left_m, [0.3, 0.085, 0.0], atol=1e-12)
 
 
 def test_a_plan_that_ends_on_one_support_sets_the_other_foot_down_beside_it() -> None:

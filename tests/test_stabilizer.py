@@ -4,6 +4,7 @@ re-anchoring (crowdwalk.wbc.stabilizer, crowdwalk.wbc.tracker, crowdwalk.sims.bo
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pinocchio as pin
@@ -20,6 +21,8 @@ from crowdwalk.sims.body.factory import full_body, with_plan_margin
 from crowdwalk.sims.body.settings import FullBodySettings
 from crowdwalk.sims.scenario.config import EpisodeConfig
 from crowdwalk.sims.scenario.crowd import Crowd
+from crowdwalk.wbc.estimation import FloatingBaseEstimator
+from crowdwalk.wbc.ik import IkSettings
 from crowdwalk.wbc.stabilizer.distribution import clamp_into_sole, distribute
 from crowdwalk.wbc.stabilizer.full import FullStabilizer, StabilizerGains
 from crowdwalk.wbc.tracker import FootScheduler
@@ -240,3 +243,29 @@ def test_the_estimators_cross_product_is_numpys_to_the_bit(a, b):
     from crowdwalk.wbc.estimation import _cross
     a, b = np.array(a), np.array(b)
     assert np.array_equal(_cross(a, b), np.cross(a, b))
+
+
+@pytest.mark.parametrize(("make", "message"), [
+    (lambda: FullBodySettings(contact_scan_m=0.0), "contact_scan_m: expected > 0 m"),
+    (lambda: FullBodySettings(max_tilt_rad=0.0), "max_tilt_rad: expected in (0, pi] rad"),
+    (lambda: FullBodySettings(max_qvel=-1.0), "max_qvel: expected > 0"),
+    (lambda: FullBodySettings(ik=IkSettings(dt_s=0.0075)),
+     "ik.dt_s: expected a whole number of physics steps of 0.001 s"),
+    (lambda: IkSettings(damping=0.0), "damping: expected > 0"),
+    (lambda: IkSettings(qp_max_iter=0), "qp_max_iter: expected >= 1"),
+    (lambda: StabilizerGains(anchor_time_s=0.0), "anchor_time_s: expected > 0 s"),
+])
+def test_settings_that_would_misbehave_are_refused(make, message):
+    with pytest.raises(ValueError, match="^" + re.escape(message) + ", received "):
+        make()
+
+
+def test_the_estimator_refuses_times_and_forces_that_are_not_positive():
+    robot = load(TALOS)
+    q0 = pin.neutral(robot.model)
+    for kwargs, name in (({"contact_force_n": 0.0}, "contact_force_n"),
+                         ({"dt_s": 0.0}, "dt_s"), ({"velocity_filter_s": -1.0},
+                                                   "velocity_filter_s")):
+        args = {"contact_force_n": 30.0, "dt_s": 0.005, **kwargs}
+        with pytest.raises(ValueError, match=f"^{name}: expected > 0"):
+            FloatingBaseEstimator(robot, q0, **args)

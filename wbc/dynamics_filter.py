@@ -82,8 +82,10 @@ class DynamicsFilterSettings:
     def __post_init__(self) -> None:
         require(0 < self.tick_s <= 0.05, "dynamics filter tick_s", "in (0, 0.05] s",
                 self.tick_s)
-        require(self.horizon_s >= 4 * self.tick_s, "dynamics filter horizon_s",
-                ">= 4 ticks", self.horizon_s)
+        ticks = self.horizon_s / self.tick_s
+        require(ticks >= 4 - 1e-9 and abs(ticks - round(ticks)) < 1e-9,
+                "dynamics filter horizon_s", "a whole number of ticks, at least 4",
+                self.horizon_s)
         require(self.max_shift_m > 0, "dynamics filter max_shift_m", "> 0 m",
                 self.max_shift_m)
         require(self.handover_s > 0, "dynamics filter handover_s", "> 0 s", self.handover_s)
@@ -124,8 +126,10 @@ class DynamicsFilter:
         require(abs(per_sample * s.tick_s - sample_s) < 1e-9, "dynamics filter tick_s",
                 f"a divisor of the sample time {sample_s} s", s.tick_s)
         self.per_sample = per_sample
-        self.sample_s = sample_s
         self.n = round(s.horizon_s / s.tick_s)  # rollout nodes ahead
+        # The shadow body moves on by one sample per rollout: the horizon must reach it.
+        require(self.n >= per_sample, "dynamics filter horizon_s",
+                f">= the sample time {sample_s} s", s.horizon_s)
         a, b = transitions(w, s.tick_s * np.arange(1, per_sample + 1))
         self._a, self._b = a, b  # (per_sample, 3, 3), (per_sample, 3)
         # Residuals behind: (time, error (2,)) of the nodes that were executed.
@@ -154,10 +158,10 @@ class DynamicsFilter:
         hand-over adds ``d H0(x) + v T H1(x)``, with ``x = (t - t_u) / T`` over
         ``T`` (``handover_s``), ``H0 = 1 - 10 x^3 + 15 x^4 - 6 x^5`` and ``H1 = x (1 - x)^3``,
         so that the CoM reference and its velocity stay continuous across updates. The bound
-        ``max_shift_m`` holds for each update's correction; during a hand-over the sum may
-        pass it by the hand-over's terms. The shadow body follows the
-        last update's correction without the hand-over (its error depends little on the
-        correction).
+        ``max_shift_m`` holds for each update's correction, whose rate is zero where the
+        bound holds it; during a hand-over the sum may pass it by the hand-over's terms. The
+        shadow body follows the last update's correction without the hand-over (its error
+        depends little on the correction).
         """
         dc, rate = self._latest(t_s)
         T = self._blend_s
@@ -246,7 +250,8 @@ class DynamicsFilter:
         all_e = np.vstack([*(e for _, e in past), residual]) if past else residual
         shift, rate = cancelling_shift(times, all_t, all_e, self.omega, self.settings.tick_s)
         bound = self.settings.max_shift_m
-        self._install(t_s, times, np.clip(shift, -bound, bound), rate)
+        held = np.abs(shift) > bound  # where the shift is held at its bound it does not move
+        self._install(t_s, times, np.clip(shift, -bound, bound), np.where(held, 0.0, rate))
         for k in range(min(self.per_sample, inner.size)):
             self._past.append((float(inner[k]), residual[k].copy()))
         self.wall_s += time.perf_counter() - w0

@@ -13,7 +13,9 @@ nothing else. Kinematic odometry anchored to the stance soles:
 - the base's orientation is the IMU's; its position is the mean, weighted by the soles'
   vertical forces, of ``anchor_s - world_from_base.R base_from_sole_s.p`` over the anchored
   soles;
-- the base's linear velocity makes the anchored soles' velocities zero (same weights).
+- the base's linear velocity makes the velocity of each anchored sole's centre of pressure
+  zero (same weights): the point the sole presses on is at rest, whether it lies flat or
+  rolls about an edge.
 
 The CoM follows from Pinocchio's model at the estimated state. Its velocity from the joint
 rates carries the servos' vibration and the impacts of landing feet, which a feedback on it
@@ -32,6 +34,7 @@ import numpy as np
 import pinocchio as pin
 
 from crowdwalk.models.pinocchio_model import PinocchioRobot
+from crowdwalk.planner.params import require
 
 
 class FloatingBaseEstimator:
@@ -39,6 +42,9 @@ class FloatingBaseEstimator:
 
     def __init__(self, robot: PinocchioRobot, q0: np.ndarray, contact_force_n: float,
                  dt_s: float, velocity_filter_s: float = 1.0) -> None:
+        require(contact_force_n > 0, "contact_force_n", "> 0 N", contact_force_n)
+        require(dt_s > 0, "dt_s", "> 0 s", dt_s)
+        require(velocity_filter_s > 0, "velocity_filter_s", "> 0 s", velocity_filter_s)
         self.model = robot.model
         self.data = robot.data()
         self.soles = (robot.left_sole, robot.right_sole)

@@ -65,6 +65,9 @@ class IkSettings:
         require(0 < self.velocity_margin <= 1, "velocity_margin", "in (0, 1]",
                 self.velocity_margin)
         require(0 < self.limit_gain <= 1, "limit_gain", "in (0, 1]", self.limit_gain)
+        # H = mu I + ... is positive definite only with mu > 0.
+        require(self.damping > 0, "damping", "> 0", self.damping)
+        require(self.qp_max_iter >= 1, "qp_max_iter", ">= 1", self.qp_max_iter)
 
 
 class IkError(RuntimeError):

@@ -55,6 +55,7 @@ class KinematicBody:
             for fid, target in ((robot.left_sole, feet.left_m), (robot.right_sole, feet.right_m)):
                 world_from_foot = self.data.oMf[fid]
                 errs_m.append(np.linalg.norm(world_from_foot.translation - target))
+                # Upright targets: without a balance loop no sole is re-anchored or turned.
                 errs_rad.append(np.linalg.norm(pin.log3(world_from_foot.rotation)))
             log.foot_error_m.append(float(max(errs_m)))
             log.foot_error_rad.append(float(max(errs_rad)))

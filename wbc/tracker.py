@@ -6,9 +6,10 @@ interpolated linearly; its height is the profile's CoM height. The feet follow t
 support phases: the stance foot stays on its footstep, the other one swings from where it
 lifted off to the plan's next footstep (``wbc.swing``), retargeted without a jump when a new
 plan moves that footstep, and set down beside the stance foot when the plan places no next
-footstep (the robot ends captured there). That last swing lands ``SET_DOWN_S`` after its
-lift-off rather than at the support's nominal end, so that a robot stopped by the plan
-stands on both feet sooner. Feet stay parallel to the walking direction.
+footstep (the robot ends captured there). That last swing lands at the support's nominal
+end or ``set_down_s`` (``SET_DOWN_S`` by default) after its lift-off, whichever comes first,
+so that a robot stopped by the plan stands on both feet sooner. A swing lands parallel to the
+walking direction; a sole on the floor keeps the yaw its re-anchoring gives it.
 """
 
 from __future__ import annotations
@@ -88,6 +89,7 @@ class FootScheduler:
         off, yaw = self.offset, self.yaw
         if phase.side == BOTH:
             self.swing = None
+            self._swing_key = None  # a swing after this support starts afresh
             return FootTargets(_on_floor(self.contact[LEFT], off[LEFT]),
                                _on_floor(self.contact[RIGHT], off[RIGHT]), True, True,
                                yaw[LEFT], yaw[RIGHT])

@@ -35,8 +35,10 @@ class KinematicEpisodeBody:
                  desc: RobotDescription = TALOS) -> None:
         s = settings or FullBodySettings()
         self.robot = load(desc)
+        # The physics body's tracker, swings and set-down included, without the physics.
         tracker = WholeBodyTracker(self.robot, profile,
-                                   walking_posture(self.robot, profile.com_height_m), s.ik)
+                                   walking_posture(self.robot, profile.com_height_m), s.ik,
+                                   s.set_down_bound_s, s.swing_bump_order)
         self.kin = KinematicBody(tracker, sample_s)
         self.jmap = JointMap(self.robot.model, build(desc))
         self.every = s.frame_every

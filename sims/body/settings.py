@@ -133,3 +133,10 @@ class FullBodySettings:
         require(self.fall_height_m > 0, "fall_height_m", "> 0 m", self.fall_height_m)
         require(self.settle_s >= 0, "settle_s", ">= 0 s", self.settle_s)
         require(self.frame_rate_hz > 0, "frame_rate_hz", "> 0 Hz", self.frame_rate_hz)
+        require(self.contact_scan_m > 0, "contact_scan_m", "> 0 m", self.contact_scan_m)
+        require(0 < self.max_tilt_rad <= math.pi, "max_tilt_rad", "in (0, pi] rad",
+                self.max_tilt_rad)
+        require(self.max_qvel > 0, "max_qvel", "> 0", self.max_qvel)
+        steps = self.ik.dt_s / self.physics.timestep_s
+        require(round(steps) >= 1 and abs(steps - round(steps)) < 1e-9, "ik.dt_s",
+                f"a whole number of physics steps of {self.physics.timestep_s} s", self.ik.dt_s)

@@ -193,6 +193,8 @@ def bench_fullbody(seconds: float = 10.0, repeats: int = 2,
     into physics, IK, the dynamics filter, the estimator and stabiliser (``full``) and the
     rest; ``repeats`` walks with each of the
     ``dcm`` and the ``full`` stabilisers, alternately, then each one's range and median."""
+    if repeats < 1:
+        raise ValueError(f"repeats: expected an integer >= 1, received {repeats!r}")
     print(f"machine: {machine()}")
     config = EpisodeConfig(M=4, Z=0, profile=desc.name, duration=seconds)
     out: dict[str, list[dict]] = {"dcm": [], "full": []}
@@ -207,23 +209,28 @@ def bench_fullbody(seconds: float = 10.0, repeats: int = 2,
             balance = r.body.balance
             balance_s = balance.wall_s if balance is not None else 0.0
             rest = wall - b.physics_s - b.ik_s - planning - filter_s - balance_s
+            # A walk that fell ended early: its rates are of the time it walked.
+            ended = (b.fell or b.diverged) and b.fall_time is not None
+            walked = b.fall_time if ended else seconds
             print(f"{name}: {seconds:.0f} s crowd-free walk on {_display(desc)} (1 ms physics, "
-                  f"200 Hz IK), fell: {b.fell}")
+                  f"200 Hz IK), fell: {b.fell}" + (f" at {walked:.2f} s" if ended else ""))
             print(f"  set-up {b.setup_s:.2f} s, then wall {wall:.2f} s: physics "
                   f"{b.physics_s:.2f} s, IK {b.ik_s:.2f} s, dynamics filter {filter_s:.2f} s, "
                   f"estimator and stabiliser {balance_s:.2f} s, planning {planning:.3f} s, "
                   f"checks and logging {rest:.2f} s")
             print(f"  real-time factor {b.realtime_factor:.2f} (physics alone "
-                  f"{seconds / b.physics_s:.1f})")
+                  f"{walked / b.physics_s:.1f})")
             out[name].append({"realtime_factor": b.realtime_factor, "physics_s": b.physics_s,
                               "ik_s": b.ik_s, "filter_s": filter_s, "balance_s": balance_s,
                               "planning_s": planning,
-                              "wall_s": wall, "setup_s": b.setup_s})
+                              "wall_s": wall, "setup_s": b.setup_s, "walked_s": walked,
+                              "ended": ended})
     for name, runs in out.items():
         rates = [run["realtime_factor"] for run in runs]
-        stepping = [seconds / run["physics_s"] for run in runs]
+        stepping = [run["walked_s"] / run["physics_s"] for run in runs]
+        fell = sum(run["ended"] for run in runs)
         print(f"{name}: real-time factor {min(rates):.2f} to {max(rates):.2f} (median "
               f"{np.median(rates):.2f}) over {len(runs)} walk{'s' * (len(runs) > 1)}; MuJoCo's "
-              f"stepping alone "
-              f"{min(stepping):.1f} to {max(stepping):.1f}")
+              f"stepping alone {min(stepping):.1f} to {max(stepping):.1f}"
+              + (f"; {fell} fell before the end" if fell else ""))
     return out

@@ -77,6 +77,7 @@ class StabilizerGains:
                 self.dcm_time_constant_s)
         require(0 <= self.cop_margin < 1, "cop_margin", "in [0, 1)", self.cop_margin)
         require(self.leak_time_s > 0, "leak_time_s", "> 0 s", self.leak_time_s)
+        require(self.anchor_time_s > 0, "anchor_time_s", "> 0 s", self.anchor_time_s)
         require(0 < self.contact_weight_share < 1, "contact_weight_share", "in (0, 1)",
                 self.contact_weight_share)
         for name in ("foot_damping_rate", "force_difference_admittance", "com_admittance",

@@ -8,8 +8,10 @@ lifted off to the plan's next footstep (``wbc.swing``), retargeted without a jum
 plan moves that footstep, and set down beside the stance foot when the plan places no next
 footstep (the robot ends captured there). That last swing lands at the support's nominal
 end or ``set_down_s`` (``SET_DOWN_S`` by default) after its lift-off, whichever comes first,
-so that a robot stopped by the plan stands on both feet sooner. A swing lands parallel to the
-walking direction; a sole on the floor keeps the yaw its re-anchoring gives it.
+so that a robot stopped by the plan stands on both feet sooner (a swing already under way
+when the plan stops keeps its touch-down and lands beside the stance foot). A swing lands
+parallel to the walking direction; a sole on the floor keeps the yaw its re-anchoring gives
+it.
 """
 
 from __future__ import annotations

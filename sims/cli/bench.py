@@ -133,9 +133,10 @@ def bench_episode(repeats: int = 5, profile: str = REDUCED_PROFILE) -> dict:
     _header(profile)
     walls, replans, rates = [], [], []
     for seed in range(repeats):
-        r = run_episode(EpisodeConfig(M=1, Z=32, seed=seed, profile=profile))
+        config = EpisodeConfig(M=1, Z=32, seed=seed, profile=profile)
+        r = run_episode(config)
         s, v = r.summary, r.summary.reduced
-        simulated = len(r.trace["t"]) * 0.1
+        simulated = len(r.trace["t"]) * config.settings.sample_s
         walls.append(s.wall_s)
         replans.append(v.replan_ms_median)
         rates.append(simulated / s.wall_s)

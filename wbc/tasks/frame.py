@@ -21,9 +21,14 @@ class FrameTask(Task):
         self.frame_id = frame_id
         self.set_target(pin.SE3.Identity())
 
+    @property
+    def world_from_target(self) -> pin.SE3:
+        return self._world_from_target
+
     def set_target(self, world_from_target: pin.SE3) -> None:
-        self.world_from_target = world_from_target
-        # Its translation (3,) and rotation (3, 3), read once rather than every tick.
+        self._world_from_target = world_from_target
+        # Views of its translation (3,) and rotation (3, 3), read once rather than every
+        # tick; the task keeps the placement they belong to.
         self._position = world_from_target.translation
         self._rotation = world_from_target.rotation
 

@@ -1,10 +1,16 @@
 """Pushes on the pelvis: the force is applied while the push lasts, and only then."""
 
+import math
+from unittest import mock
+
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from crowdwalk.sims import EpisodeConfig, full_body, run_episode
 from crowdwalk.sims.body.settings import FullBodySettings, Push
 from crowdwalk.sims.cli.main import parse_push
+from crowdwalk.sims.study import pushes
 
 STANDING = EpisodeConfig(M=4, Z=0, profile="talos", duration=3.0, stop_at=0.0)
 
@@ -39,3 +45,24 @@ def test_push_option() -> None:
     for bad in ("60,0", "60@1", "a,b@1", "1,2@-1", "1,2,3,4@1", "inf,0@1"):
         with pytest.raises(ValueError, match=r"^--push: expected FX,FY\[,FZ\]@T"):
             parse_push(bad)
+
+
+@settings(max_examples=100, deadline=None, derandomize=True)
+@given(threshold=st.floats(0.0, 900.0))
+def test_the_largest_push_is_found_within_its_resolution(threshold) -> None:
+    """Against a body that survives exactly the forces up to ``threshold``: the search
+    returns a survived force within ``RESOLUTION_N`` below it (or below the cap, above it),
+    in a bisection's number of trials, and None for a body that falls unpushed."""
+    calls = []
+
+    def survives(case, stabilizer, direction, force_n):
+        calls.append(force_n)
+        return force_n <= threshold
+
+    with mock.patch.object(pushes, "survives", survives):
+        found = pushes.largest_push(("walking", "full", "forward"))
+    assert found <= threshold
+    assert min(threshold, pushes.MAX_FORCE_N) - found <= pushes.RESOLUTION_N
+    assert len(calls) <= 1 + math.ceil(math.log2(pushes.MAX_FORCE_N / pushes.RESOLUTION_N))
+    with mock.patch.object(pushes, "survives", lambda *args: False):
+        assert pushes.largest_push(("standing", "none", "lateral")) is None

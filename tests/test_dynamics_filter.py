@@ -5,6 +5,7 @@ from __future__ import annotations
 import collections
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -13,6 +14,7 @@ from crowdwalk.models.profile import talos_profile
 from crowdwalk.planner import Navigator, WalkingMpc
 from crowdwalk.planner.params import MpcSettings, profile
 from crowdwalk.wbc.dynamics_filter import (
+    GRAVITY,
     DynamicsFilter,
     DynamicsFilterSettings,
     cancelling_shift,
@@ -219,3 +221,56 @@ def test_a_correction_held_at_its_bound_does_not_move(robot, q_walk):
     assert np.abs(f._shift).max() <= bound
     np.testing.assert_array_equal(f._rate[held], 0.0)
     assert np.abs(f._rate[~held]).max() > 0.0
+
+
+def _floor_zmp(model, data, q, v, a) -> np.ndarray:
+    """The ZMP ``(2,)`` [m] of the floor's wrench that makes the free-floating body move with
+    ``(v, a)`` at ``q``, by Pinocchio's inverse dynamics: the base's wrench, in the world at
+    its origin, has no horizontal moment about the ZMP."""
+    tau = pin.rnea(model, data, q, v, a)
+    pin.forwardKinematics(model, data, q)
+    wrench = data.oMi[1].act(pin.Force(tau[:6]))
+    return np.array([-wrench.angular[1], wrench.angular[0]]) / wrench.linear[2]
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_the_momentum_zmp_is_the_multibody_zmp_less_the_pendulums(robot, q_walk, seed):
+    """A smooth whole-body motion sampled on a 5 ms grid: the filter's finite-difference
+    reading of its ZMP error (``_momentum_zmp``, from CoM positions and centroidal momenta)
+    equals the multibody ZMP from inverse dynamics (RNEA) less the pendulum's
+    ``c - c_z c'' / g``, to 0.5 mm, for errors of centimetres; a still body has none."""
+    model, data = robot.model, robot.model.createData()
+    tick = 0.005
+    f = DynamicsFilter(WholeBodyTracker(robot, talos_profile(), q_walk), 0.1,
+                       DynamicsFilterSettings(tick_s=tick))
+    rng = np.random.default_rng(seed)
+    amp = np.concatenate([[0.02, 0.02, 0.01], np.full(3, 0.02), np.full(model.nv - 6, 0.1)])
+    phase, freq = rng.uniform(0, 2 * np.pi, model.nv), rng.uniform(0.5, 1.5, model.nv)
+
+    def q_at(t):
+        delta = amp * np.sin(2 * np.pi * freq * t + phase)
+        delta[0] += 0.4 * t  # walking forward
+        return pin.integrate(model, f.tracker.q0, delta)
+
+    n = 40
+    qs = [q_at(i * tick) for i in range(n + 1)]
+    com = np.array([pin.centerOfMass(model, data, q) for q in qs])
+    momentum = np.empty((n, 6))
+    for i in range(n):  # the velocity of each tick, as the rollout integrates it
+        pin.computeCentroidalMomentum(model, data, qs[i], pin.difference(model, qs[i], qs[i + 1])
+                                      / tick)
+        momentum[i] = data.hg.vector
+    error = f._momentum_zmp(com, momentum)
+    h = 1e-5  # the reference's own derivatives, far finer than the grid
+    reference = np.empty_like(error)
+    for i in range(1, n):
+        before, q, after = q_at(i * tick - h), qs[i], q_at(i * tick + h)
+        v = pin.difference(model, before, after) / (2 * h)
+        a = (pin.difference(model, q, after) - pin.difference(model, before, q)) / h**2
+        zmp = _floor_zmp(model, data, q, v, a)
+        c = pin.centerOfMass(model, data, q, v, a)
+        reference[i - 1] = zmp - (c[:2] - c[2] * data.acom[0][:2] / GRAVITY)
+    assert np.abs(reference).max() > 0.02  # the motion moves the ZMP by centimetres
+    np.testing.assert_allclose(error, reference, atol=5e-4)
+    still = f._momentum_zmp(np.repeat(com[:1], n + 1, axis=0), np.zeros((n, 6)))
+    np.testing.assert_allclose(still, 0.0, atol=1e-15)

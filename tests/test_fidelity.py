@@ -1,6 +1,7 @@
 """How closely the body realises the plan: ZMP tracking and landing errors of the verdict,
 checked against the per-sample trace."""
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -46,3 +47,30 @@ def test_zmp_tracking_against_the_samples(walk) -> None:
     assert b.zmp_tracking_rms_x_m == pytest.approx(rms[0], rel=0.3)
     assert b.zmp_tracking_rms_y_m == pytest.approx(rms[1], abs=0.01)
     assert b.zmp_tracking_rms_x_m <= b.zmp_tracking_max_x_m
+
+
+@pytest.fixture(scope="module", params=["dcm", "full"])
+def walks(request):
+    config = EpisodeConfig(M=4, Z=0, profile="talos", duration=8.0)
+    return run_episode(config, body=full_body(config, stabilizer=request.param))
+
+
+def test_landing_errors_against_the_soles_in_the_trace(walks) -> None:
+    """The soles read back from the trace's configurations: at the end of each single
+    support the stance sole is off its planned footstep by its landing error plus the slip
+    since, so the verdict's landing errors and these agree to the slip (some 3 cm with
+    ``dcm``, 5 mm with ``full``)."""
+    tr, b, body = walks.trace, walks.summary.body, walks.body
+    model, data = body.m, mujoco.MjData(body.m)
+    side = tr["support_side"]
+    ends = np.flatnonzero((side[:-1] != BOTH) & (side[1:] != side[:-1]))  # stances' last rows
+    errors = []
+    for k in ends[1:]:  # the first stance's foot stood from the start: it never landed
+        data.qpos[:] = tr["q"][k]
+        mujoco.mj_kinematics(model, data)
+        sole = data.xpos[body.sole_bodies[side[k]]][:2]
+        errors.append(np.hypot(*(sole - tr["support"][k])))
+    assert len(errors) >= 7
+    slip = b.foot_slip_max
+    assert max(errors) <= b.landing_error_max_m + slip + 1e-3
+    assert abs(float(np.median(errors)) - b.landing_error_median_m) <= slip + 1e-3

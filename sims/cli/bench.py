@@ -12,6 +12,7 @@ from crowdwalk.models.description import TALOS, RobotDescription
 from crowdwalk.models.pinocchio_model import load
 from crowdwalk.models.posture import walking_posture
 from crowdwalk.planner import Navigator, WalkingMpc
+from crowdwalk.planner.params import require
 from crowdwalk.planner.qp import DaqpBackend, ProxsuiteBackend, QpBackend, QpProblem, QpResult
 from crowdwalk.sims.body.factory import full_body
 from crowdwalk.sims.episode.loop import run_episode
@@ -192,10 +193,9 @@ def bench_fullbody(seconds: float = 10.0, repeats: int = 2,
                    desc: RobotDescription = TALOS) -> dict:
     """Real-time factor of a crowd-free full-body walk of ``desc`` on its own profile, split
     into physics, IK, the dynamics filter, the estimator and stabiliser (``full``) and the
-    rest; ``repeats`` walks with each of the
-    ``dcm`` and the ``full`` stabilisers, alternately, then each one's range and median."""
-    if repeats < 1:
-        raise ValueError(f"repeats: expected an integer >= 1, received {repeats!r}")
+    rest; ``repeats`` walks with each of the ``dcm`` and the ``full`` stabilisers,
+    alternately, then each one's range and median."""
+    require(repeats >= 1, "repeats", "an integer >= 1", repeats)
     print(f"machine: {machine()}")
     config = EpisodeConfig(M=4, Z=0, profile=desc.name, duration=seconds)
     out: dict[str, list[dict]] = {"dcm": [], "full": []}
